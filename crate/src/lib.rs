@@ -1,0 +1,10 @@
+//! SGRv2 — the sample-efficient keyframe manipulation policy of "Leveraging Locality to Boost Sample
+//! Efficiency in Robotic Manipulation" (Zhang et al., CoRL 2024) — in Rust, natively and in WebAssembly.
+//!
+//! - [`geometry`]: cameras, RGB-D to points, scene bounds, farthest point sampling, ball query, 3-NN,
+//!   poses and rotation bins. Plain functions over plain data.
+//! - [`data`]: episodes, observations and keyframe actions; the RLBench importer (from a directory or from
+//!   bytes in memory); keyframe discovery and the training samples it implies.
+
+pub mod data;
+pub mod geometry;
