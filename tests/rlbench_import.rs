@@ -213,3 +213,16 @@ fn in_memory_import_equals_directory_import() {
         "drop/reach_target/variation0/episodes/episode0"
     );
 }
+
+#[test]
+fn fps_on_a_real_frame_equals_the_kernel_loop() {
+    // The fused cloud of frame 0 holds exact distance ties (at sample 362, points 2018 and 2019 are
+    // equally far): the lowest index must win in both.
+    let cloud = load(0).frames[0]
+        .point_cloud(&SceneBounds::RLBENCH)
+        .unwrap();
+    let fast = sgrv2::geometry::farthest_point_sample(&cloud.xyz, 4800);
+    let slow = sgrv2::geometry::farthest_point_sample_brute_force(&cloud.xyz, 4800);
+    assert_eq!(fast, slow);
+    assert_eq!(fast[362], 2018);
+}

@@ -120,7 +120,11 @@ impl Context<'_> {
     fn error(&self, field: &str, reason: impl Into<String>) -> DataError {
         DataError::Field {
             file: self.file.into(),
-            field: format!("{}.{field}", self.prefix),
+            field: if field.is_empty() {
+                self.prefix.clone()
+            } else {
+                format!("{}.{field}", self.prefix)
+            },
             reason: reason.into(),
         }
     }

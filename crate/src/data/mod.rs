@@ -11,6 +11,7 @@ pub mod low_dim;
 pub mod point_cloud;
 pub mod rlbench;
 pub mod samples;
+pub mod sampling;
 
 pub use episode::{CameraView, DepthImage, Episode, KeyframeAction, Observation, RgbImage};
 pub use error::DataError;
@@ -21,3 +22,4 @@ pub use rlbench::{EpisodeLocation, RLBENCH_CAMERAS, find_episodes, import_episod
 pub use samples::{
     EPISODE_LENGTH, TrainingSample, keyframe_action, proprioception, training_samples,
 };
+pub use sampling::PointSampling;

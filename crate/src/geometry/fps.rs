@@ -3,24 +3,26 @@
 //! the chosen set (starting at 1e10); pick the arg-max each step, the lowest index on exact ties.
 //!
 //! [`farthest_point_sample`] gives exactly the indices of [`farthest_point_sample_brute_force`] (the
-//! `O(N x M)` loop of the kernel) but skips most of the work: the points are grouped into the leaves of
-//! a k-d split, each leaf keeps the largest minimum distance of its points, and a leaf whose bounding
-//! box is farther from the newly chosen point than that largest distance cannot change, so it is not
-//! visited. The distances that are computed are the kernel's float32 expressions, so every comparison
-//! decides as the kernel's does.
+//! `O(N x M)` loop of the kernel) but skips most of the work: the points sit in a k-d tree whose every
+//! node keeps the largest minimum distance below it; a subtree whose bounding box is farther from the
+//! newly chosen point than that largest distance cannot change, so it is not visited, and the root
+//! holds the next arg-max. The distances that are computed are the kernel's float32 expressions, so
+//! every comparison decides as the kernel's does.
 
 use super::{Point, squared_distance};
 
 /// The kernel's initial "distance to the chosen set".
 const INITIAL_DISTANCE: f32 = 1e10;
 
-/// Points per k-d leaf. Measured on a 42,770-point RLBench frame (FPS to 4800): 32 -> 9.6 ms,
-/// 64 -> 8.9 ms, 128 -> 10.3 ms, 256 -> 14.6 ms.
+/// Points per k-d leaf. FPS 42,770 -> 4800 points of a real RLBench frame, median of 20-30 runs on
+/// this project's 2-core machine: leaf 16 -> 13.9 ms, 32 -> 11.7 ms, 64 -> 10.4 ms, 128 -> 10.2 ms,
+/// 256 -> 11.0 ms; 64 also suits the network's smaller clouds (4096 -> 1024 points).
 const LEAF_SIZE: usize = 64;
 
-/// Relative safety margin on the leaf-skipping test, far above the float32 rounding of a squared
-/// distance (about 3e-7 relative), so a skipped leaf could never have changed.
-const SKIP_MARGIN: f64 = 1.0 - 1e-6;
+/// Relative safety margin of the subtree-skipping test, far above the float32 rounding of a squared
+/// distance and of the box distance (each a few 1e-7 relative), so a skipped subtree could never have
+/// changed.
+const SKIP_MARGIN: f32 = 1.0 - 1e-5;
 
 /// Farthest point sampling: `count` indices into `points`, the first being 0.
 ///
@@ -36,7 +38,7 @@ pub fn farthest_point_sample(points: &[Point], count: usize) -> Vec<u32> {
     if points.len() <= LEAF_SIZE {
         return farthest_point_sample_brute_force(points, count);
     }
-    LeafSampler::new(points).sample(count)
+    TreeSampler::new(points).sample(count)
 }
 
 /// The kernel's loop, `O(N x count)`: the reference that [`farthest_point_sample`] must equal.
@@ -69,68 +71,48 @@ pub fn farthest_point_sample_brute_force(points: &[Point], count: usize) -> Vec<
     chosen
 }
 
-/// One leaf of the k-d split: a contiguous range of the reordered arrays.
-struct Leaf {
+/// A node of the k-d tree over the points: a contiguous range of the reordered arrays, its bounding
+/// box, and the largest minimum distance inside it with the lowest original index holding it.
+struct Node {
     start: usize,
     end: usize,
     lower: [f32; 3],
     upper: [f32; 3],
-    /// Largest minimum distance among the leaf's points.
     max_temp: f32,
-    /// Position (in the reordered arrays) of the lowest-index point holding `max_temp`.
-    argmax: usize,
+    /// Original index of the lowest-index point holding `max_temp`.
+    arg_index: u32,
+    /// Its position in the reordered arrays.
+    arg_position: usize,
+    /// Child node indices; `None` for a leaf.
+    children: Option<(usize, usize)>,
 }
 
-impl Leaf {
-    /// A lower bound of the squared distance from any point of the leaf to `p`.
-    fn lower_bound_squared(&self, p: &Point) -> f64 {
-        (0..3)
-            .map(|i| {
-                let gap = (f64::from(self.lower[i]) - f64::from(p[i]))
-                    .max(f64::from(p[i]) - f64::from(self.upper[i]))
-                    .max(0.0);
-                gap * gap
-            })
-            .sum()
+impl Node {
+    /// Whether no point of the node can come closer to `p` than its current minimum distance: the
+    /// squared distance from `p` to the box, less a margin far above rounding, is at least `max_temp`.
+    #[inline]
+    fn unaffected_by(&self, p: &Point) -> bool {
+        let gap = |a: usize| (self.lower[a] - p[a]).max(p[a] - self.upper[a]).max(0.0);
+        let (gx, gy, gz) = (gap(0), gap(1), gap(2));
+        (gx * gx + gy * gy + gz * gz) * SKIP_MARGIN >= self.max_temp
     }
 }
 
-/// The points reordered leaf by leaf (structure of arrays), with their minimum distances.
-struct LeafSampler {
+/// The points reordered by the k-d tree (structure of arrays), with their minimum distances.
+struct TreeSampler {
     xs: Vec<f32>,
     ys: Vec<f32>,
     zs: Vec<f32>,
     temp: Vec<f32>,
     original: Vec<u32>,
-    leaves: Vec<Leaf>,
+    nodes: Vec<Node>,
 }
 
-impl LeafSampler {
+impl TreeSampler {
     fn new(points: &[Point]) -> Self {
         let mut order: Vec<u32> = (0..points.len() as u32).collect();
-        let mut ranges = Vec::new();
-        split(points, &mut order, 0, &mut ranges);
-        let mut leaves = Vec::with_capacity(ranges.len());
-        for &(start, end) in &ranges {
-            // Inside a leaf, original index order: the first maximum found is the lowest index.
-            order[start..end].sort_unstable();
-            let mut lower = [f32::INFINITY; 3];
-            let mut upper = [f32::NEG_INFINITY; 3];
-            for &i in &order[start..end] {
-                for a in 0..3 {
-                    lower[a] = lower[a].min(points[i as usize][a]);
-                    upper[a] = upper[a].max(points[i as usize][a]);
-                }
-            }
-            leaves.push(Leaf {
-                start,
-                end,
-                lower,
-                upper,
-                max_temp: INITIAL_DISTANCE,
-                argmax: start,
-            });
-        }
+        let mut nodes = Vec::with_capacity(2 * points.len() / LEAF_SIZE + 2);
+        build(points, &mut order, 0, &mut nodes);
         let coordinate = |a: usize| order.iter().map(|&i| points[i as usize][a]).collect();
         Self {
             xs: coordinate(0),
@@ -138,7 +120,7 @@ impl LeafSampler {
             zs: coordinate(2),
             temp: vec![INITIAL_DISTANCE; points.len()],
             original: order,
-            leaves,
+            nodes,
         }
     }
 
@@ -148,36 +130,48 @@ impl LeafSampler {
         let start = self.original.iter().position(|&i| i == 0).unwrap_or(0);
         let mut centre = [self.xs[start], self.ys[start], self.zs[start]];
         for _ in 1..count {
-            let mut best: Option<(f32, u32, usize)> = None;
-            for leaf_index in 0..self.leaves.len() {
-                let leaf = &self.leaves[leaf_index];
-                let skip =
-                    leaf.lower_bound_squared(&centre) * SKIP_MARGIN >= f64::from(leaf.max_temp);
-                if !skip {
-                    self.update_leaf(leaf_index, &centre);
-                }
-                let leaf = &self.leaves[leaf_index];
-                let candidate = (leaf.max_temp, self.original[leaf.argmax], leaf.argmax);
-                best = match best {
-                    Some(b) if b.0 > candidate.0 || (b.0 == candidate.0 && b.1 < candidate.1) => {
-                        Some(b)
-                    }
-                    _ => Some(candidate),
-                };
-            }
-            let Some((_, index, position)) = best else {
-                break;
-            };
-            chosen.push(index);
-            centre = [self.xs[position], self.ys[position], self.zs[position]];
+            self.visit(0, &centre);
+            let root = &self.nodes[0];
+            chosen.push(root.arg_index);
+            let p = root.arg_position;
+            centre = [self.xs[p], self.ys[p], self.zs[p]];
         }
         chosen
     }
 
-    /// Lowers the leaf's distances by the distance to `centre`, then finds its new maximum.
-    fn update_leaf(&mut self, leaf_index: usize, centre: &Point) {
+    /// Lowers the minimum distances under node `n` by the distance to `centre`, skipping subtrees
+    /// that cannot change, and refreshes the maxima on the way back up.
+    fn visit(&mut self, n: usize, centre: &Point) {
+        if self.nodes[n].unaffected_by(centre) {
+            return;
+        }
+        match self.nodes[n].children {
+            None => self.update_leaf(n, centre),
+            Some((left, right)) => {
+                self.visit(left, centre);
+                self.visit(right, centre);
+                let (l, r) = (&self.nodes[left], &self.nodes[right]);
+                let best = if r.max_temp > l.max_temp
+                    || (r.max_temp == l.max_temp && r.arg_index < l.arg_index)
+                {
+                    r
+                } else {
+                    l
+                };
+                let (max_temp, arg_index, arg_position) =
+                    (best.max_temp, best.arg_index, best.arg_position);
+                let node = &mut self.nodes[n];
+                node.max_temp = max_temp;
+                node.arg_index = arg_index;
+                node.arg_position = arg_position;
+            }
+        }
+    }
+
+    /// Lowers a leaf's distances by the distance to `centre`, then finds its new maximum.
+    fn update_leaf(&mut self, n: usize, centre: &Point) {
         const LANES: usize = 8;
-        let (start, end) = (self.leaves[leaf_index].start, self.leaves[leaf_index].end);
+        let (start, end) = (self.nodes[n].start, self.nodes[n].end);
         let (xs, ys, zs) = (
             &self.xs[start..end],
             &self.ys[start..end],
@@ -204,20 +198,19 @@ impl LeafSampler {
         let max_temp = lanes
             .iter()
             .fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
+        // Inside a leaf the points are in original index order: the first maximum is the lowest index.
         let first = temp.iter().position(|&t| t == max_temp).unwrap_or(0);
-        let leaf = &mut self.leaves[leaf_index];
-        leaf.max_temp = max_temp;
-        leaf.argmax = start + first;
+        let node = &mut self.nodes[n];
+        node.max_temp = max_temp;
+        node.arg_position = start + first;
+        node.arg_index = self.original[start + first];
     }
 }
 
-/// Splits `order[start..start + len]` at the median of its widest axis until the ranges hold at
-/// most [`LEAF_SIZE`] points; pushes the leaf ranges in order.
-fn split(points: &[Point], order: &mut [u32], offset: usize, ranges: &mut Vec<(usize, usize)>) {
-    if order.len() <= LEAF_SIZE {
-        ranges.push((offset, offset + order.len()));
-        return;
-    }
+/// Builds the subtree over `order` (the points at `offset..offset + order.len()` of the reordered
+/// arrays) by splitting at the median of the widest axis until at most [`LEAF_SIZE`] points remain;
+/// returns the subtree's node index.
+fn build(points: &[Point], order: &mut [u32], offset: usize, nodes: &mut Vec<Node>) -> usize {
     let mut lower = [f32::INFINITY; 3];
     let mut upper = [f32::NEG_INFINITY; 3];
     for &i in order.iter() {
@@ -226,6 +219,22 @@ fn split(points: &[Point], order: &mut [u32], offset: usize, ranges: &mut Vec<(u
             upper[a] = upper[a].max(points[i as usize][a]);
         }
     }
+    let index = nodes.len();
+    nodes.push(Node {
+        start: offset,
+        end: offset + order.len(),
+        lower,
+        upper,
+        max_temp: INITIAL_DISTANCE,
+        arg_index: 0,
+        arg_position: offset,
+        children: None,
+    });
+    if order.len() <= LEAF_SIZE {
+        order.sort_unstable();
+        nodes[index].arg_index = order[0];
+        return index;
+    }
     let axis = (0..3)
         .max_by(|&a, &b| (upper[a] - lower[a]).total_cmp(&(upper[b] - lower[b])))
         .unwrap_or(0);
@@ -233,9 +242,16 @@ fn split(points: &[Point], order: &mut [u32], offset: usize, ranges: &mut Vec<(u
     order.select_nth_unstable_by(mid, |&i, &j| {
         points[i as usize][axis].total_cmp(&points[j as usize][axis])
     });
-    let (left, right) = order.split_at_mut(mid);
-    split(points, left, offset, ranges);
-    split(points, right, offset + mid, ranges);
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let left = build(points, left_order, offset, nodes);
+    let right = build(points, right_order, offset + mid, nodes);
+    let (l, r) = (&nodes[left], &nodes[right]);
+    let best = if r.arg_index < l.arg_index { r } else { l };
+    let (arg_index, arg_position) = (best.arg_index, best.arg_position);
+    nodes[index].children = Some((left, right));
+    nodes[index].arg_index = arg_index;
+    nodes[index].arg_position = arg_position;
+    index
 }
 
 #[cfg(test)]
