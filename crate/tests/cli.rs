@@ -1,5 +1,7 @@
 //! The `sgrv2` binary end to end on a real RLBench episode in `../shared` (needs feature `cli`).
 
+#![allow(clippy::unwrap_used)]
+
 use std::process::Command;
 
 fn episode(k: usize) -> std::path::PathBuf {
