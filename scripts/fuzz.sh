@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs one cargo-fuzz target for a while: scripts/fuzz.sh <low_dim_pickle|depth_png> [seconds, default 600]
+# Seeds come from the real RLBench episode in ../shared (copied to a scratch folder outside the project,
+# never into it); the corpus grows in that folder too. Needs cargo-fuzz (`cargo install cargo-fuzz`).
+# The machine has only a stable toolchain, so RUSTC_BOOTSTRAP=1 lets cargo fuzz pass its -Z flags.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target=${1:?usage: scripts/fuzz.sh <low_dim_pickle|depth_png> [seconds]}
+seconds=${2:-600}
+work=${SGRV2_FUZZ_DIR:-${TMPDIR:-/tmp}/sgrv2-fuzz}
+episode=../shared/rlbench/reach_target/variation0/episodes/episode0
+mkdir -p "$work/corpus/$target" "$work/seeds/$target"
+case "$target" in
+  low_dim_pickle) cp "$episode/low_dim_obs.pkl" "$work/seeds/$target/" ;;
+  depth_png)
+    for camera in front wrist; do
+      cp "$episode/${camera}_depth/0.png" "$work/seeds/$target/${camera}_depth_0.png"
+      cp "$episode/${camera}_rgb/0.png" "$work/seeds/$target/${camera}_rgb_0.png"
+    done ;;
+  *) echo "unknown target $target" >&2; exit 2 ;;
+esac
+cd crate
+RUSTC_BOOTSTRAP=1 cargo fuzz run "$target" "$work/corpus/$target" "$work/seeds/$target" -- \
+  -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=4096

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Runs every test of the project: formatting and lints, the native tests (unit, integration against the
+# real RLBench episodes in ../shared, the command line), and the wasm tests in headless Chromium.
+# On a fresh machine it first installs what it needs (Debian's chromium + chromedriver, the wasm32
+# target, wasm-pack, wasm-bindgen-cli at the lockfile's version); later runs find them in place.
+#
+# Builds go to $CARGO_TARGET_DIR, by default a cache outside the clone (~/.cache/sgrv2/target) that
+# later runs reuse; delete it at will, nothing depends on it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$HOME/.cache/sgrv2/target}"
+export CARGO_TERM_COLOR="${CARGO_TERM_COLOR:-never}"
+start=$SECONDS
+step() { printf '\n=== %s (at %ds)\n' "$1" "$((SECONDS - start))"; }
+
+if [ ! -d "$root/../shared/rlbench" ]; then
+  echo "error: ../shared/rlbench is missing: the tests read the real RLBench episodes from there" >&2
+  exit 1
+fi
+
+step "tools"
+"$root/scripts/install-tools.sh"
+export PATH="$HOME/.cargo/bin:$PATH"
+
+step "rustfmt"
+cargo fmt --all -- --check
+
+step "clippy"
+cargo clippy --workspace --all-targets --all-features --release -- -D warnings
+
+step "native tests (release)"
+cargo test --workspace --all-features --release
+
+step "wasm tests in headless Chromium"
+(cd crate && wasm-pack test --headless --chrome --release --test wasm_browser)
+
+step "all tests passed in $((SECONDS - start)) s"
