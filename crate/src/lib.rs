@@ -5,6 +5,11 @@
 //!   poses and rotation bins. Plain functions over plain data.
 //! - [`data`]: episodes, observations and keyframe actions; the RLBench importer (from a directory or from
 //!   bytes in memory); keyframe discovery and the training samples it implies.
+//! - [`model`]: the SGRv2 network in burn, on whatever device it is given.
+//! - [`weights`]: safetensors under the authors' state-dict names.
 
 pub mod data;
 pub mod geometry;
+pub mod model;
+pub mod tensor_file;
+pub mod weights;

@@ -1,0 +1,200 @@
+//! Network presets and switches: the PointNeXt encoder-decoder sizes of the authors' configs
+//! (`pointnext-{s,b,l,xl}`), the semantic slot, and the paper's ablations (Table 3).
+
+use burn::prelude::*;
+
+/// The PointNeXt backbone: stages, widths, radii.
+#[derive(Config, Debug, PartialEq)]
+pub struct PointNextConfig {
+    /// Blocks per stage (the first block of a strided stage is a set abstraction, the rest InvResMLPs).
+    pub blocks: Vec<usize>,
+    /// Down-sampling stride per stage (stage 0 is the stride-1 head).
+    pub strides: Vec<usize>,
+    /// Channels of stage 0; doubled at every stride > 1.
+    pub width: usize,
+    /// Ball-query radius of stage 1 (normalized units).
+    #[config(default = 0.1)]
+    pub radius: f64,
+    /// Radius factor per stage.
+    #[config(default = 2.0)]
+    pub radius_scaling: f64,
+    /// Neighbours per ball query.
+    #[config(default = 32)]
+    pub nsample: usize,
+    /// InvResMLP expansion of the point-wise MLP.
+    #[config(default = 4)]
+    pub expansion: usize,
+    /// Convolution layers per set abstraction.
+    #[config(default = 1)]
+    pub sa_layers: usize,
+    /// Whether set abstractions have a residual branch.
+    #[config(default = false)]
+    pub sa_use_res: bool,
+}
+
+impl PointNextConfig {
+    /// Channels after each stage: `width`, doubled at every stride > 1.
+    pub fn stage_channels(&self) -> Vec<usize> {
+        let mut c = self.width;
+        self.strides
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| {
+                if i > 0 && s > 1 {
+                    c *= 2;
+                }
+                c
+            })
+            .collect()
+    }
+
+    /// The radius of block `block` of stage `stage` (stage >= 1): the set abstraction (block 0) keeps the
+    /// stage's incoming radius, the InvResMLPs after it use it times `radius_scaling`.
+    pub fn block_radius(&self, stage: usize, block: usize) -> f32 {
+        let incoming = self.radius * self.radius_scaling.powi(stage as i32 - 1);
+        let r = if block == 0 {
+            incoming
+        } else {
+            incoming * self.radius_scaling
+        };
+        r as f32
+    }
+}
+
+/// The paper's ablation switches (Table 3); all `false` is the full SGRv2.
+#[derive(Config, Debug, PartialEq)]
+pub struct AblationConfig {
+    /// No decoder: one prediction from the encoder's global feature.
+    #[config(default = false)]
+    pub no_decoder: bool,
+    /// Absolute position: each point predicts the position itself, not an offset from the point.
+    #[config(default = false)]
+    pub absolute_position: bool,
+    /// Uniform point weights instead of the learned ones.
+    #[config(default = false)]
+    pub uniform_weights: bool,
+}
+
+/// The whole network.
+#[derive(Config, Debug, PartialEq)]
+pub struct SgrV2Config {
+    /// The preset's name (`xl`, `l`, `b`, `s`, `tiny`, or a custom name).
+    pub name: String,
+    /// The PointNeXt backbone.
+    pub backbone: PointNextConfig,
+    /// Points the network sees.
+    #[config(default = 4096)]
+    pub num_points: usize,
+    /// Channels of the semantic features fused after stage 2 (`4 x width`), or `None` without the
+    /// semantic branch.
+    #[config(default = "None")]
+    pub semantic_channels: Option<usize>,
+    /// Channels of the 2-D encoder's feature map that the semantic projection reads (2048 for
+    /// ResNet-50), or `None` when the per-point semantic features are given ready-made (no projection
+    /// in the network, as in the parity fixtures and `sgrv2 forward`).
+    #[config(default = "Some(2048)")]
+    pub semantic_projection: Option<usize>,
+    /// Width of the segmentation head and the per-point heads.
+    #[config(default = 256)]
+    pub head_channels: usize,
+    /// Bins per rotation axis.
+    #[config(default = 72)]
+    pub rotation_bins: usize,
+    /// Ablations.
+    #[config(default = "AblationConfig::new()")]
+    pub ablation: AblationConfig,
+}
+
+impl SgrV2Config {
+    fn preset(
+        name: &str,
+        blocks: Vec<usize>,
+        width: usize,
+        sa_layers: usize,
+        sa_use_res: bool,
+    ) -> Self {
+        let backbone = PointNextConfig::new(blocks, vec![1, 4, 4, 4, 4], width)
+            .with_sa_layers(sa_layers)
+            .with_sa_use_res(sa_use_res);
+        Self::new(name.into(), backbone)
+    }
+
+    /// The authors' SGRv2: PointNeXt-XL, blocks `[1, 4, 7, 4, 4]`, width 64.
+    pub fn xl() -> Self {
+        Self::preset("xl", vec![1, 4, 7, 4, 4], 64, 1, false)
+    }
+
+    /// PointNeXt-L: blocks `[1, 3, 5, 3, 3]`, width 32.
+    pub fn l() -> Self {
+        Self::preset("l", vec![1, 3, 5, 3, 3], 32, 1, false)
+    }
+
+    /// PointNeXt-B: blocks `[1, 2, 3, 2, 2]`, width 32.
+    pub fn b() -> Self {
+        Self::preset("b", vec![1, 2, 3, 2, 2], 32, 1, false)
+    }
+
+    /// PointNeXt-S: blocks `[1, 1, 1, 1, 1]`, width 32, two-layer set abstractions with a residual.
+    pub fn s() -> Self {
+        Self::preset("s", vec![1, 1, 1, 1, 1], 32, 2, true)
+    }
+
+    /// A small network that trains on a 2-core CPU: PointNeXt-S's layout at width 16 and 1024 points.
+    pub fn tiny() -> Self {
+        let mut c = Self::preset("tiny", vec![1, 1, 1, 1, 1], 16, 2, true);
+        c.num_points = 1024;
+        c.head_channels = 64;
+        c
+    }
+
+    /// A preset by name: `xl`, `l`, `b`, `s` or `tiny`.
+    pub fn by_name(name: &str) -> Option<Self> {
+        match name {
+            "xl" => Some(Self::xl()),
+            "l" => Some(Self::l()),
+            "b" => Some(Self::b()),
+            "s" => Some(Self::s()),
+            "tiny" => Some(Self::tiny()),
+            _ => None,
+        }
+    }
+
+    /// The same network with the semantic branch: the `2048 -> 4 x width` projection of the 2-D
+    /// encoder's map and the slot after stage 2, as the authors fuse CLIP.
+    pub fn with_semantic(mut self) -> Self {
+        self.semantic_channels = Some(4 * self.backbone.width);
+        self.semantic_projection = Some(2048);
+        self
+    }
+
+    /// The same network with the slot after stage 2 fed ready-made per-point semantic features
+    /// (`4 x width` channels), without the projection.
+    pub fn with_semantic_features(mut self) -> Self {
+        self.semantic_channels = Some(4 * self.backbone.width);
+        self.semantic_projection = None;
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn channel_plan_and_radii_follow_the_spec() {
+        let xl = SgrV2Config::xl();
+        assert_eq!(xl.backbone.stage_channels(), vec![64, 128, 256, 512, 1024]);
+        let radii: Vec<f32> = (0..4).map(|b| xl.backbone.block_radius(1, b)).collect();
+        assert_eq!(radii, vec![0.1, 0.2, 0.2, 0.2]);
+        assert_eq!(xl.backbone.block_radius(4, 0), 0.8);
+        assert_eq!(xl.backbone.block_radius(4, 1), 1.6);
+        assert_eq!(
+            SgrV2Config::s().backbone.stage_channels(),
+            vec![32, 64, 128, 256, 512]
+        );
+        assert_eq!(
+            SgrV2Config::xl().with_semantic().semantic_channels,
+            Some(256)
+        );
+    }
+}

@@ -1,0 +1,115 @@
+//! The convolution blocks of openpoints (`create_convblock1d` / `create_convblock2d`): a 1 x 1
+//! convolution, then BatchNorm, then optionally ReLU — and the bare convolution with a bias that the
+//! stride-1 head and the residual branches use. Field names follow the authors' `nn.Sequential`
+//! indices through the key table in `weights.rs` (`.0` = `conv`, `.1` = `bn`).
+
+use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
+use burn::nn::{BatchNorm, BatchNormConfig};
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+
+/// A 1 x 1 convolution's weight `[out, in, 1(, 1)]` applied as a matrix product.
+///
+/// # Shapes
+/// `weight: [out, in, ..1]`, `x: [B, in, L]` -> `[B, out, L]`.
+fn pointwise<const W: usize>(weight: Tensor<W>, x: Tensor<3>) -> Tensor<3> {
+    let [out, input] = [weight.dims()[0], weight.dims()[1]];
+    let w = weight.reshape([1, out, input]); // [1, out, in]
+    w.matmul(x) // [B, out, L]
+}
+
+/// `Conv1d(in -> out, 1)` (no bias) + BatchNorm (+ ReLU): a point-wise MLP layer.
+#[derive(Module, Debug)]
+pub struct ConvBn1d {
+    /// The convolution (authors' `.0`).
+    pub conv: Conv1d,
+    /// The norm (authors' `.1`).
+    pub bn: BatchNorm,
+    /// Whether ReLU follows.
+    pub relu: bool,
+}
+
+impl ConvBn1d {
+    /// A block `in -> out`, with or without the ReLU.
+    pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
+        Self {
+            conv: Conv1dConfig::new(input, output, 1)
+                .with_bias(false)
+                .init(device),
+            bn: BatchNormConfig::new(output).init(device),
+            relu,
+        }
+    }
+
+    /// # Shapes
+    /// `x: [B, in, N]` -> `[B, out, N]`.
+    pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        let y = self.bn.forward(pointwise(self.conv.weight.val(), x)); // [B, out, N]
+        if self.relu { relu(y) } else { y }
+    }
+}
+
+/// `Conv2d(in -> out, 1 x 1)` (no bias) + BatchNorm (+ ReLU), over grouped neighbours.
+#[derive(Module, Debug)]
+pub struct ConvBn2d {
+    /// The convolution (authors' `.0`).
+    pub conv: Conv2d,
+    /// The norm (authors' `.1`).
+    pub bn: BatchNorm,
+    /// Whether ReLU follows.
+    pub relu: bool,
+}
+
+impl ConvBn2d {
+    /// A block `in -> out`, with or without the ReLU.
+    pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
+        Self {
+            conv: Conv2dConfig::new([input, output], [1, 1])
+                .with_bias(false)
+                .init(device),
+            bn: BatchNormConfig::new(output).init(device),
+            relu,
+        }
+    }
+
+    /// # Shapes
+    /// `x: [B, in, M, K]` -> `[B, out, M, K]`.
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let [b, c, m, k] = x.dims();
+        let flat = x.reshape([b, c, m * k]); // [B, in, M * K]
+        let y = pointwise(self.conv.weight.val(), flat); // [B, out, M * K]
+        let out = y.dims()[1];
+        let y = self.bn.forward(y.reshape([b, out, m, k])); // [B, out, M, K]
+        if self.relu { relu(y) } else { y }
+    }
+}
+
+/// A bare `Conv1d(in -> out, 1)` with bias, no norm, no activation (the stage-0 head and the
+/// set abstraction's residual branch).
+#[derive(Module, Debug)]
+pub struct Conv1dBias {
+    /// The convolution (authors' `.0`).
+    pub conv: Conv1d,
+}
+
+impl Conv1dBias {
+    /// A layer `in -> out`.
+    pub fn new(input: usize, output: usize, device: &Device) -> Self {
+        Self {
+            conv: Conv1dConfig::new(input, output, 1).init(device),
+        }
+    }
+
+    /// # Shapes
+    /// `x: [B, in, N]` -> `[B, out, N]`.
+    pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        let y = pointwise(self.conv.weight.val(), x); // [B, out, N]
+        match &self.conv.bias {
+            Some(bias) => {
+                let out = y.dims()[1];
+                y + bias.val().reshape([1, out, 1])
+            }
+            None => y,
+        }
+    }
+}

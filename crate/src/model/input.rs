@@ -1,0 +1,103 @@
+//! The network's input for a batch: positions (normalized), colours, proprioception, optional
+//! semantic features, and the index plan computed from the positions.
+
+use super::config::SgrV2Config;
+use super::error::ModelError;
+use super::plan::{BatchPlan, CloudPlan};
+use crate::geometry::Point;
+use burn::prelude::*;
+
+/// Everything one forward pass reads.
+#[derive(Clone, Debug)]
+pub struct NetworkInput {
+    /// `[B, N, 3]` positions, normalized units.
+    pub xyz: Tensor<3>,
+    /// `[B, N, 3]` colours in `[-1, 1]`.
+    pub rgb: Tensor<3>,
+    /// `[B, 4]` `[gripper_open, finger_left, finger_right, time]`.
+    pub proprio: Tensor<2>,
+    /// `[B, S, N]` per-point semantic features, channel-first.
+    pub semantic: Option<Tensor<3>>,
+    /// FPS, ball query and 3-NN of every stage, from `xyz`.
+    pub plan: BatchPlan,
+}
+
+fn expect_len(field: &str, got: usize, expected: usize, shape: &str) -> Result<(), ModelError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(ModelError::InputShape {
+            field: field.into(),
+            got,
+            expected,
+            shape: shape.into(),
+        })
+    }
+}
+
+impl NetworkInput {
+    /// Builds the input from flat row-major arrays: `xyz` and `rgb` `[B, N, 3]`, `proprio` `[B, 4]`,
+    /// `semantic` `[B, S, N]` with `S` the configuration's semantic channels.
+    pub fn from_arrays(
+        config: &SgrV2Config,
+        batch: usize,
+        xyz: &[f32],
+        rgb: &[f32],
+        proprio: &[f32],
+        semantic: Option<&[f32]>,
+        device: &Device,
+    ) -> Result<Self, ModelError> {
+        if batch == 0 || xyz.is_empty() || !xyz.len().is_multiple_of(3 * batch) {
+            return Err(ModelError::InputShape {
+                field: "xyz".into(),
+                got: xyz.len(),
+                expected: 3 * batch.max(1),
+                shape: "[B, N, 3] with B >= 1, N >= 1".into(),
+            });
+        }
+        let n = xyz.len() / (3 * batch);
+        let stride = config.backbone.strides.iter().product::<usize>();
+        if n < stride {
+            return Err(ModelError::TooFewPoints {
+                points: n,
+                minimum: stride,
+            });
+        }
+        expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
+        expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
+        if let Some(bad) = xyz
+            .iter()
+            .chain(rgb)
+            .chain(proprio)
+            .find(|v| !v.is_finite())
+        {
+            return Err(ModelError::NonFinite { value: *bad });
+        }
+        let semantic = match (semantic, config.semantic_channels) {
+            (None, _) => None,
+            (Some(_), None) => return Err(ModelError::SemanticWithoutBranch),
+            (Some(s), Some(c)) => {
+                expect_len("semantic", s.len(), batch * c * n, "[B, S, N]")?;
+                Some(Tensor::from_data(
+                    TensorData::new(s.to_vec(), [batch, c, n]),
+                    device,
+                ))
+            }
+        };
+        let clouds: Vec<Vec<Point>> = xyz
+            .chunks_exact(3 * n)
+            .map(|c| c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
+            .collect();
+        let plans: Vec<CloudPlan> = clouds
+            .iter()
+            .map(|c| CloudPlan::new(&config.backbone, c, !config.ablation.no_decoder))
+            .collect();
+        Ok(Self {
+            xyz: Tensor::from_data(TensorData::new(xyz.to_vec(), [batch, n, 3]), device),
+            rgb: Tensor::from_data(TensorData::new(rgb.to_vec(), [batch, n, 3]), device),
+            proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
+            semantic,
+            plan: BatchPlan::new(&plans, config.backbone.nsample, device),
+        })
+    }
+}

@@ -1,0 +1,72 @@
+//! PointNeXt's set abstraction (openpoints `SetAbstraction`, stride > 1): FPS picks the new centres,
+//! a ball query groups the previous stage's points around each, every neighbour contributes
+//! `[(p_j - c) / r, f_j]`, convolutions + BN (+ ReLU) run per neighbour, and a max over the neighbours
+//! gives the centre's feature. With `sa_use_res` (PointNeXt-S), a `Conv1d` of the centre's own feature
+//! is added before a final ReLU, and the last convolution has no ReLU of its own.
+
+use super::conv_bn::{Conv1dBias, ConvBn2d};
+use super::plan::gather_points;
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+
+/// A strided set abstraction `C_in -> C_out`.
+#[derive(Module, Debug)]
+pub struct SetAbstraction {
+    /// `sa_layers` convolution blocks over `[dp, f_j]` (authors' `convs`).
+    pub convs: Vec<ConvBn2d>,
+    /// The residual branch on the centres' features (authors' `skipconv`), with `sa_use_res`.
+    pub skipconv: Option<Conv1dBias>,
+}
+
+impl SetAbstraction {
+    /// `input -> output` channels with `layers` convolutions; the intermediate width is `output / 2`
+    /// for two or more layers, as openpoints builds it.
+    pub fn new(
+        input: usize,
+        output: usize,
+        layers: usize,
+        residual: bool,
+        device: &Device,
+    ) -> Self {
+        let mid = if layers > 1 { output / 2 } else { output };
+        let mut channels = vec![input + 3];
+        channels.extend(std::iter::repeat_n(mid, layers.saturating_sub(1)));
+        channels.push(output);
+        let convs = (0..layers)
+            .map(|i| {
+                let last = i + 1 == layers;
+                ConvBn2d::new(channels[i], channels[i + 1], !(last && residual), device)
+            })
+            .collect();
+        let skipconv = residual.then(|| Conv1dBias::new(input, output, device));
+        Self { convs, skipconv }
+    }
+
+    /// # Shapes
+    /// `features: [B, C_in, N]`, `fps: [B * M]`, `neighbours: [B * M * K]`, `offsets: [B, 3, M, K]`
+    /// -> `[B, C_out, M]`.
+    pub fn forward(
+        &self,
+        features: Tensor<3>,
+        fps: Tensor<1, Int>,
+        neighbours: Tensor<1, Int>,
+        offsets: Tensor<4>,
+    ) -> Tensor<3> {
+        let [b, _, m, k] = offsets.dims();
+        let identity = self.skipconv.as_ref().map(|skip| {
+            skip.forward(gather_points(features.clone(), fps)) // [B, C_out, M]
+        });
+        let c = features.dims()[1];
+        let grouped = gather_points(features, neighbours).reshape([b, c, m, k]); // [B, C_in, M, K]
+        let mut x = Tensor::cat(vec![offsets, grouped], 1); // [B, 3 + C_in, M, K]
+        for conv in &self.convs {
+            x = conv.forward(x); // [B, C, M, K]
+        }
+        let c_out = x.dims()[1];
+        let pooled = x.max_dim(3).reshape([b, c_out, m]); // [B, C_out, M]
+        match identity {
+            Some(identity) => relu(pooled + identity),
+            None => pooled,
+        }
+    }
+}

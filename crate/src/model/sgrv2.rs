@@ -1,0 +1,164 @@
+//! The SGRv2 network (the authors' `SGRNetwork` with `PointNextLangHierachicalEncoder`,
+//! `PointNextDecoder` and `SegHeadWithNormAct`): RGB and proprioception embeddings, the PointNeXt
+//! encoder-decoder with the semantic slot after stage 2, the segmentation head, and the per-point
+//! action heads with their aggregation.
+
+use super::config::SgrV2Config;
+use super::decoder::Decoder;
+use super::dense::DenseBlock;
+use super::encoder::Encoder;
+use super::heads::{PointHeads, SgrV2Output};
+use super::input::NetworkInput;
+use super::seg_head::SegHead;
+use super::trace::Trace;
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::prelude::*;
+use burn::tensor::activation::relu;
+
+/// RGB embedding width.
+pub const RGB_CHANNELS: usize = 64;
+/// Proprioception embedding width.
+pub const PROPRIO_CHANNELS: usize = 32;
+/// Proprioception values: `[gripper_open, finger_left, finger_right, time]`.
+pub const PROPRIO_VALUES: usize = 4;
+
+/// The PointNeXt segmentation network (the authors' `point_network`).
+#[derive(Module, Debug)]
+pub struct PointNextSeg {
+    /// The encoder.
+    pub encoder: Encoder,
+    /// The decoder (absent in the no-decoder ablation).
+    pub decoder: Option<Decoder>,
+    /// The segmentation head.
+    pub head: SegHead,
+}
+
+/// The semantic projection: the frozen 2-D encoder's map, `Conv2d(2048 -> 4 x width, 1 x 1)` + ReLU
+/// (the authors' `downsample_layer_list.0`).
+#[derive(Module, Debug)]
+pub struct SemanticProjection {
+    /// The convolution (authors' `conv2d`).
+    pub conv2d: Conv2d,
+}
+
+impl SemanticProjection {
+    /// # Shapes
+    /// `map: [B, 2048, H, W]` -> `[B, S, H, W]`.
+    pub fn forward(&self, map: Tensor<4>) -> Tensor<4> {
+        relu(self.conv2d.forward(map))
+    }
+}
+
+/// The network.
+#[derive(Module, Debug)]
+pub struct SgrV2 {
+    /// `Linear(3 -> 64)` on RGB.
+    pub rgb_preprocess: DenseBlock,
+    /// `Linear(4 -> 32)` on the proprioception.
+    pub proprio_preprocess: DenseBlock,
+    /// Encoder, decoder and segmentation head.
+    pub point_network: PointNextSeg,
+    /// The per-point action heads.
+    pub heads: PointHeads,
+    /// The semantic projection, with the semantic branch.
+    pub downsample_layer_list: Vec<SemanticProjection>,
+    /// The configuration this network was built from.
+    #[module(skip)]
+    pub config: SgrV2Config,
+}
+
+impl SgrV2Config {
+    /// Builds the network with fresh parameters (PyTorch's default initialisation) on `device`.
+    pub fn init(&self, device: &Device) -> SgrV2 {
+        let backbone = &self.backbone;
+        let channels = backbone.stage_channels();
+        let no_decoder = self.ablation.no_decoder;
+        let head_input = if no_decoder {
+            channels[channels.len() - 1]
+        } else {
+            channels[0]
+        };
+        let downsample_layer_list = self
+            .semantic_channels
+            .zip(self.semantic_projection)
+            .map(|(s, input)| SemanticProjection {
+                conv2d: Conv2dConfig::new([input, s], [1, 1]).init(device),
+            })
+            .into_iter()
+            .collect();
+        SgrV2 {
+            rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, false, device),
+            proprio_preprocess: DenseBlock::new(PROPRIO_VALUES, PROPRIO_CHANNELS, false, device),
+            point_network: PointNextSeg {
+                encoder: Encoder::new(
+                    backbone,
+                    RGB_CHANNELS + PROPRIO_CHANNELS,
+                    self.semantic_channels,
+                    device,
+                ),
+                decoder: (!no_decoder).then(|| Decoder::new(backbone, device)),
+                head: SegHead::new(head_input, self.head_channels, device),
+            },
+            // NOTE: with no decoder there is one prediction, from the global feature, which has no
+            // point of its own to be relative to, so its target is absolute.
+            heads: PointHeads::new(
+                self.head_channels,
+                self.rotation_bins,
+                self.ablation.absolute_position || no_decoder,
+                self.ablation.uniform_weights,
+                device,
+            ),
+            downsample_layer_list,
+            config: self.clone(),
+        }
+    }
+}
+
+impl SgrV2 {
+    /// The forward pass.
+    pub fn forward(&self, input: &NetworkInput) -> SgrV2Output {
+        self.forward_traced(input, &mut Trace::off())
+    }
+
+    /// The forward pass, recording intermediates into `trace`.
+    ///
+    /// # Shapes
+    /// `input.xyz: [B, N, 3]`, `input.rgb: [B, N, 3]`, `input.proprio: [B, 4]`,
+    /// `input.semantic: [B, S, N]` -> [`SgrV2Output`] with `N` points (1 with no decoder).
+    pub fn forward_traced(&self, input: &NetworkInput, trace: &mut Trace) -> SgrV2Output {
+        let [b, n, _] = input.xyz.dims();
+        let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
+        trace.record("rgb_emb".into(), &rgb);
+        let proprio = self
+            .proprio_preprocess
+            .forward(input.proprio.clone().reshape([b, 1, 4]));
+        trace.record("proprio_emb".into(), &proprio); // [B, 1, 32]
+        let proprio = proprio.expand([b, n, PROPRIO_CHANNELS]); // [B, N, 32]
+        let features = Tensor::cat(vec![rgb, proprio], 2).swap_dims(1, 2); // [B, 96, N]
+
+        let network = &self.point_network;
+        let stages = network
+            .encoder
+            .forward(features, input.semantic.clone(), &input.plan, trace);
+        let (decoded, xyz) = match &network.decoder {
+            Some(decoder) => {
+                let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]
+                trace.record("decoder_out".into(), &decoded);
+                (decoded, input.xyz.clone())
+            }
+            None => {
+                let last = stages[stages.len() - 1].clone(); // [B, C_last, N_last]
+                let global = last.max_dim(2); // [B, C_last, 1]
+                (global, Tensor::zeros([b, 1, 3], &input.xyz.device()))
+            }
+        };
+        let head = network.head.forward(decoded); // [B, 256, N]
+        trace.record("head_out".into(), &head);
+        self.heads.forward(head.swap_dims(1, 2), xyz, trace)
+    }
+
+    /// Trainable parameters (BatchNorm's running statistics are not counted, as in PyTorch).
+    pub fn trainable_params(&self) -> usize {
+        super::params::trainable_params(self)
+    }
+}

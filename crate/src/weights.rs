@@ -1,0 +1,183 @@
+//! Weights in safetensors, under the authors' PyTorch state-dict names, so a state dict saved from
+//! their code loads without a conversion script (and ours loads into theirs).
+//!
+//! Our module paths differ from theirs only where Rust needs names for `nn.Sequential` indices and
+//! where the heads are grouped; [`AUTHORS_TO_OURS`] and [`OURS_TO_AUTHORS`] are the whole table.
+//! PyTorch's `Linear` weights `[out, in]` are transposed to burn's `[in, out]` and BatchNorm's
+//! `weight` / `bias` renamed `gamma` / `beta` by burn-store's PyTorch adapters; `num_batches_tracked`
+//! is not needed. A leading wrapper prefix (`_sgr_net.module.` in the authors' checkpoints,
+//! `module.` from DataParallel) is dropped.
+
+use crate::model::{ModelError, SgrV2};
+use burn::store::{
+    ApplyError, BurnToPyTorchAdapter, FloatCastAdapter, ModuleAdapter, ModuleSnapshot,
+    PyTorchToBurnAdapter, SafetensorsStore,
+};
+use burn::tensor::DType;
+use regex::Regex;
+use std::sync::OnceLock;
+
+/// The authors' names -> ours, applied in order (regex, replacement).
+pub const AUTHORS_TO_OURS: &[(&str, &str)] = &[
+    // Any wrapper prefix before the network's own top-level names.
+    (
+        r"^(?:[A-Za-z0-9_]+\.)*?(point_network|rgb_preprocess|proprio_preprocess|downsample_layer_list|f_[a-z0-9_]+)\.",
+        "$1.",
+    ),
+    // The action heads sit in one struct.
+    (r"^f_", "heads.f_"),
+    // `nn.Sequential(conv, bn, act)`: `.0` is the convolution, `.1` the norm.
+    (r"\.(\d+)\.0\.(weight|bias)$", ".$1.conv.$2"),
+    (
+        r"\.(\d+)\.1\.(weight|bias|running_mean|running_var)$",
+        ".$1.bn.$2",
+    ),
+    (r"skipconv\.0\.(weight|bias)$", "skipconv.conv.$1"),
+];
+
+/// Ours -> the authors' names, applied in order.
+pub const OURS_TO_AUTHORS: &[(&str, &str)] = &[
+    (r"^heads\.", ""),
+    (r"\.conv\.(weight|bias)$", ".0.$1"),
+    (r"\.bn\.(weight|bias|running_mean|running_var)$", ".1.$1"),
+];
+
+fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
+    table
+        .iter()
+        .filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to)))
+        .collect()
+}
+
+fn ours_to_authors() -> &'static [(Regex, &'static str)] {
+    static TABLE: OnceLock<Vec<(Regex, &'static str)>> = OnceLock::new();
+    TABLE.get_or_init(|| compiled(OURS_TO_AUTHORS))
+}
+
+/// The authors' state-dict name of one of our tensor paths (after burn-store's PyTorch adapter has
+/// renamed `gamma` / `beta`).
+pub fn to_authors_name(path: &str) -> String {
+    ours_to_authors()
+        .iter()
+        .fold(path.to_string(), |name, (re, to)| {
+            re.replace_all(&name, *to).into_owned()
+        })
+}
+
+/// What loading did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadReport {
+    /// Tensors loaded.
+    pub applied: usize,
+    /// Tensors in the file that the network has no use for (e.g. `num_batches_tracked`, or a CLIP
+    /// trunk's weights), by name.
+    pub unexpected: Vec<String>,
+}
+
+/// Loads weights from safetensors bytes into `model`. Fails, naming every tensor, when the file
+/// lacks one of the network's tensors or holds one of the wrong shape; tensors the network does not
+/// use are listed in the report. `file` names the source in messages.
+pub fn load_weights(
+    model: &mut SgrV2,
+    bytes: Vec<u8>,
+    file: &str,
+) -> Result<LoadReport, ModelError> {
+    let adapter = PyTorchToBurnAdapter.chain(FloatCastAdapter::to(DType::F32));
+    let mut store = AUTHORS_TO_OURS
+        .iter()
+        .fold(
+            SafetensorsStore::from_bytes(Some(bytes)),
+            |s, (from, to)| s.with_key_remapping(*from, *to),
+        )
+        .with_from_adapter(adapter)
+        .skip_enum_variants(true)
+        .allow_partial(true)
+        .validate(false);
+    let result = model
+        .load_from(&mut store)
+        .map_err(|e| ModelError::Weights {
+            file: file.into(),
+            reason: e.to_string(),
+        })?;
+    let mut problems = Vec::new();
+    if !result.missing.is_empty() {
+        let names: Vec<String> = result
+            .missing
+            .iter()
+            .map(|(p, _)| to_authors_name(p))
+            .collect();
+        problems.push(format!(
+            "missing {} tensor(s): {}",
+            names.len(),
+            names.join(", ")
+        ));
+    }
+    for error in &result.errors {
+        problems.push(match error {
+            ApplyError::ShapeMismatch {
+                path,
+                expected,
+                found,
+            } => format!(
+                "tensor `{}` has shape {:?}, the network needs {:?}",
+                to_authors_name(path),
+                found.to_vec(),
+                expected.to_vec()
+            ),
+            other => other.to_string(),
+        });
+    }
+    if !problems.is_empty() {
+        return Err(ModelError::Weights {
+            file: file.into(),
+            reason: problems.join("; "),
+        });
+    }
+    Ok(LoadReport {
+        applied: result.applied.len(),
+        unexpected: result.unused,
+    })
+}
+
+/// Saves `model`'s weights as safetensors bytes under the authors' names.
+pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
+    let error = |e: String| ModelError::Weights {
+        file: "(saving)".into(),
+        reason: e,
+    };
+    let mut store = OURS_TO_AUTHORS
+        .iter()
+        .fold(SafetensorsStore::from_bytes(None), |s, (from, to)| {
+            s.with_key_remapping(*from, *to)
+        })
+        .with_to_adapter(BurnToPyTorchAdapter)
+        .skip_enum_variants(true);
+    model
+        .save_into(&mut store)
+        .map_err(|e| error(e.to_string()))?;
+    store.get_bytes().map_err(|e| error(e.to_string()))
+}
+
+/// Loads weights from a safetensors file.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn load_weights_file(
+    model: &mut SgrV2,
+    path: &std::path::Path,
+) -> Result<LoadReport, ModelError> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| ModelError::Weights {
+        file: shown.clone(),
+        reason: e.to_string(),
+    })?;
+    load_weights(model, bytes, &shown)
+}
+
+/// Saves weights to a safetensors file.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn save_weights_file(model: &SgrV2, path: &std::path::Path) -> Result<(), ModelError> {
+    let bytes = save_weights(model)?;
+    std::fs::write(path, bytes).map_err(|e| ModelError::Weights {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
