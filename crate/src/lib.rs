@@ -10,6 +10,9 @@
 
 pub mod data;
 pub mod geometry;
+#[cfg(feature = "network")]
 pub mod model;
+#[cfg(feature = "network")]
 pub mod tensor_file;
+#[cfg(feature = "network")]
 pub mod weights;
