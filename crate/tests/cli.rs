@@ -77,3 +77,82 @@ fn bench_preprocess_prints_a_table() {
     assert!(text.contains("FPS 42770 -> 4800, ours"), "{text}");
     assert!(text.contains("same indices, same order as ours"), "{text}");
 }
+
+/// The parity fixtures' tolerances (`../shared/reference/parity/README.md`), by output.
+const TOLERANCES: [(&str, [f32; 3]); 6] = [
+    ("translation", [4e-6, 2e-5, 2e-5]),
+    ("rotation_probs", [2e-6, 6e-6, 9e-6]),
+    ("gripper_probs", [4e-6, 8e-6, 7e-6]),
+    ("collision_probs", [5e-6, 8e-6, 3e-6]),
+    ("point_targets", [3e-5, 3e-4, 2e-4]),
+    ("point_weights_", [2e-6, 2e-6, 2e-6]),
+];
+
+#[test]
+fn forward_reproduces_the_parity_fixtures() {
+    use sgrv2::tensor_file::TensorFile;
+    let parity =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/parity");
+    for (column, (file, preset)) in [
+        ("sgrv2_s_nosem", "s"),
+        ("sgrv2_b_nosem", "b"),
+        ("sgrv2_b_semfeat", "b"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let fixture = parity.join(format!("{file}.safetensors"));
+        let output = std::env::temp_dir().join(format!(
+            "sgrv2-forward-{file}-{}.safetensors",
+            std::process::id()
+        ));
+        let f = fixture.to_str().unwrap();
+        let out = sgrv2(&[
+            "forward",
+            "--preset",
+            preset,
+            "--weights",
+            f,
+            "--input",
+            f,
+            "--output",
+            output.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ours_bytes = std::fs::read(&output).unwrap();
+        let theirs_bytes = std::fs::read(&fixture).unwrap();
+        let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
+        let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
+        let mut checked = 0;
+        for name in ours.names() {
+            let (_, tol) = TOLERANCES
+                .iter()
+                .find(|(p, _)| name.starts_with(p))
+                .unwrap();
+            let a = ours.floats(&name, &[]).unwrap().unwrap();
+            let b = theirs
+                .floats(&format!("output.{name}"), &[])
+                .unwrap()
+                .unwrap();
+            assert_eq!(a.shape, b.shape, "{file} {name}");
+            let diff = a
+                .values
+                .iter()
+                .zip(&b.values)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f32::max);
+            assert!(
+                diff <= tol[column],
+                "{file} {name}: {diff:e} > {:e}",
+                tol[column]
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 9, "{file}");
+        std::fs::remove_file(&output).ok();
+    }
+}

@@ -1,7 +1,10 @@
-//! The `sgrv2` command line: inspect RLBench episodes and benchmark the preprocessing.
+//! The `sgrv2` command line: inspect RLBench episodes, describe and run the network, benchmark.
 
 mod bench;
+mod forward;
+mod info;
 mod inspect;
+mod predict;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -18,6 +21,12 @@ struct Cli {
 enum Command {
     /// Print an episode's frames, cameras, keyframes, in-bounds points and keyframe actions.
     Inspect(inspect::Args),
+    /// The network's layers and parameter counts per part.
+    Info(info::Args),
+    /// The policy on one observation of an episode, beside the episode's next keyframe.
+    Predict(predict::Args),
+    /// The network on arrays from a safetensors file (parity checks against the authors' code).
+    Forward(forward::Args),
     /// Benchmarks that print tables.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -27,6 +36,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(args) => inspect::run(&args),
+        Command::Info(args) => info::run(&args),
+        Command::Predict(args) => predict::run(&args),
+        Command::Forward(args) => forward::run(&args),
         Command::Bench(b) => bench::run(&b),
     };
     match result {

@@ -1,0 +1,138 @@
+//! `sgrv2 info --preset P`: the network's layers and its parameter counts per part.
+
+use burn::prelude::*;
+use sgrv2::model::SgrV2Config;
+use sgrv2::model::params::state_dict_shapes;
+use std::error::Error;
+
+/// Arguments of `sgrv2 info`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// `xl` (the authors'), `l`, `b`, `s` or `tiny`.
+    #[arg(long, default_value = "xl")]
+    preset: String,
+    /// With the semantic branch (the `2048 -> 4 x width` projection and the fusion after stage 2).
+    #[arg(long)]
+    semantic: bool,
+    /// A network configuration file (JSON) instead of a preset.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Resolves `--preset` / `--config` to a network configuration.
+pub fn network_config(
+    preset: &str,
+    config: Option<&std::path::Path>,
+) -> Result<SgrV2Config, Box<dyn Error>> {
+    match config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+            Ok(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?)
+        }
+        None => SgrV2Config::by_name(preset)
+            .ok_or_else(|| format!("--preset {preset}: not one of xl, l, b, s, tiny").into()),
+    }
+}
+
+/// The part of the network a state-dict name belongs to.
+fn part(name: &str) -> String {
+    let segments: Vec<&str> = name.split('.').collect();
+    match segments.as_slice() {
+        ["point_network", "encoder", "encoder", stage, ..] => format!("encoder stage {stage}"),
+        ["point_network", "decoder", "decoder", stage, ..] => format!("decoder stage {stage}"),
+        ["point_network", "head", ..] => "segmentation head".into(),
+        ["rgb_preprocess" | "proprio_preprocess", ..] => "input embedding".into(),
+        ["downsample_layer_list", ..] => "semantic projection".into(),
+        [head, ..] if head.starts_with("f_trans") || head.starts_with("f_attention") => {
+            "translation head".into()
+        }
+        [head, ..] if head.starts_with("f_rot_grip_collision") => {
+            "rotation/gripper/collision head".into()
+        }
+        [_, ..] => "weight heads (rotation, gripper, collision)".into(),
+        [] => "?".into(),
+    }
+}
+
+/// Runs `sgrv2 info`.
+pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+    let mut config = network_config(&args.preset, args.config.as_deref())?;
+    if args.semantic {
+        config = config.with_semantic();
+    }
+    let model = config.init(&Device::flex());
+    let shapes = state_dict_shapes(&model);
+    let mut parts: Vec<(String, usize, usize)> = Vec::new();
+    for (name, shape) in &shapes {
+        let trainable = !name.ends_with(".running_mean") && !name.ends_with(".running_var");
+        let p = part(name);
+        let count = if trainable { shape.iter().product() } else { 0 };
+        // Every BatchNorm also has PyTorch's `num_batches_tracked`.
+        let entries = if name.ends_with(".running_var") { 2 } else { 1 };
+        match parts.iter_mut().find(|(n, _, _)| *n == p) {
+            Some(entry) => {
+                entry.1 += count;
+                entry.2 += entries;
+            }
+            None => parts.push((p, count, entries)),
+        }
+    }
+    let trainable: usize = parts.iter().map(|p| p.1).sum();
+    let tensors: usize = parts.iter().map(|p| p.2).sum();
+    if args.json {
+        let v = serde_json::json!({
+            "config": config,
+            "trainable_parameters": trainable,
+            "state_dict_tensors": tensors,
+            "parts": parts.iter().map(|(n, c, t)| serde_json::json!({"part": n, "parameters": c, "tensors": t})).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let b = &config.backbone;
+    let channels = b.stage_channels();
+    println!(
+        "SGRv2 preset `{}`: {} points, PointNeXt width {}",
+        config.name, config.num_points, b.width
+    );
+    let mut points = config.num_points;
+    for (stage, &c) in channels.iter().enumerate() {
+        points /= b.strides[stage];
+        let blocks = if stage == 0 {
+            "Conv1d head".to_string()
+        } else {
+            let radii: Vec<String> = (0..b.blocks[stage])
+                .map(|k| format!("{:.1}", b.block_radius(stage, k)))
+                .collect();
+            format!(
+                "set abstraction + {} InvResMLP, radii [{}], {} neighbours",
+                b.blocks[stage] - 1,
+                radii.join(", "),
+                b.nsample
+            )
+        };
+        println!("  stage {stage}: {points:>5} points x {c:>4} channels  {blocks}");
+    }
+    if let Some(s) = config.semantic_channels {
+        println!("  semantic features: {s} channels, fused after stage 2");
+    }
+    let a = &config.ablation;
+    println!(
+        "  ablations: no decoder {}, absolute position {}, uniform weights {}",
+        a.no_decoder, a.absolute_position, a.uniform_weights
+    );
+    println!();
+    println!("{:<44} {:>12} {:>8}", "part", "parameters", "tensors");
+    for (name, count, t) in &parts {
+        println!("{name:<44} {count:>12} {t:>8}");
+    }
+    println!(
+        "{:<44} {trainable:>12} {tensors:>8}",
+        "total (trainable; state-dict tensors)"
+    );
+    Ok(())
+}
