@@ -156,3 +156,54 @@ fn forward_reproduces_the_parity_fixtures() {
         std::fs::remove_file(&output).ok();
     }
 }
+
+#[test]
+fn predict_runs_a_model_folder_on_a_real_episode() {
+    use burn::prelude::*;
+    use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+    let dir = std::env::temp_dir().join(format!("sgrv2-cli-model-{}", std::process::id()));
+    Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &Device::flex())
+        .save_dir(&dir)
+        .unwrap();
+    let out = sgrv2(&[
+        "predict",
+        "--model",
+        dir.to_str().unwrap(),
+        episode(0).to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 1024);
+    assert_eq!(v["next_keyframe"]["keyframe"], 69);
+    assert!(v["next_keyframe"]["position_error_m"].as_f64().unwrap() >= 0.0);
+    let out = sgrv2(&[
+        "predict",
+        "--model",
+        dir.to_str().unwrap(),
+        episode(0).to_str().unwrap(),
+        "--frame",
+        "69",
+    ]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("keyframe step 1") && text.contains("timings"),
+        "{text}"
+    );
+    let out = sgrv2(&[
+        "predict",
+        "--model",
+        "/nonexistent",
+        episode(0).to_str().unwrap(),
+    ]);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.starts_with("error: /nonexistent/config.json: "),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

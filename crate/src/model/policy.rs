@@ -221,6 +221,24 @@ impl Policy {
         )
     }
 
+    /// Writes the model folder: `config.json` and `model.safetensors`.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn save_dir(&self, dir: &std::path::Path) -> Result<(), ModelError> {
+        let io = |path: &std::path::Path, e: std::io::Error| ModelError::Weights {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        let config =
+            serde_json::to_string_pretty(&self.config).map_err(|e| ModelError::Weights {
+                file: "config.json".into(),
+                reason: e.to_string(),
+            })?;
+        let path = dir.join("config.json");
+        std::fs::write(&path, config).map_err(|e| io(&path, e))?;
+        crate::weights::save_weights_file(&self.model, &dir.join("model.safetensors"))
+    }
+
     /// The device the network runs on.
     pub fn device(&self) -> &Device {
         &self.device
