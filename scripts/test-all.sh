@@ -33,6 +33,6 @@ step "native tests (release)"
 cargo test --workspace --all-features --release
 
 step "wasm tests in headless Chromium"
-(cd crate && wasm-pack test --headless --chrome --release --test wasm_browser)
+(cd crate && wasm-pack test --headless --chrome --release --test wasm_browser --test wasm_network)
 
 step "all tests passed in $((SECONDS - start)) s"
