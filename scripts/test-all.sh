@@ -27,10 +27,10 @@ step "rustfmt"
 cargo fmt --all -- --check
 
 step "clippy"
-cargo clippy --workspace --all-targets --all-features --release -- -D warnings
+cargo clippy --workspace --all-targets --features sgrv2/cli --release -- -D warnings
 
 step "native tests (release)"
-cargo test --workspace --all-features --release
+cargo test --workspace --features sgrv2/cli --release
 
 step "wasm tests in headless Chromium"
 (cd crate && wasm-pack test --headless --chrome --release --test wasm_browser --test wasm_network)

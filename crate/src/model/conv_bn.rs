@@ -8,6 +8,8 @@ use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
 
+use super::plan::gather_points;
+
 /// A 1 x 1 convolution's weight `[out, in, 1(, 1)]` applied as a matrix product.
 ///
 /// # Shapes
@@ -82,6 +84,55 @@ impl ConvBn2d {
         let y = self.bn.forward(y.reshape([b, out, m, k])); // [B, out, M, K]
         if self.relu { relu(y) } else { y }
     }
+}
+
+impl ConvBn2d {
+    /// The block applied to grouped neighbours `[dp, f_j]` without materialising them: the 1 x 1
+    /// convolution is linear, so `W [dp; f_j] = W_dp dp + (W_f f)_j`; the feature part is computed
+    /// once per support point and then gathered, `K` times less work than convolving every
+    /// neighbour's copy. BN and ReLU then act per neighbour as before.
+    ///
+    /// # Shapes
+    /// `support: [B, C, N]`, `neighbours: [B * M * K]` (into `[B * N]`), `offsets: [B, 3, M, K]`
+    /// -> `[B, out, M, K]`, equal to `forward(cat([offsets, gather(support)], 1))`.
+    pub fn forward_grouped(
+        &self,
+        support: Tensor<3>,
+        neighbours: Tensor<1, Int>,
+        offsets: Tensor<4>,
+    ) -> Tensor<4> {
+        let [b, _, m, k] = offsets.dims();
+        let [out, input, _, _] = self.conv.weight.dims();
+        let w = self.conv.weight.val().reshape([out, input]); // [out, 3 + C]
+        let w_dp = w.clone().narrow(1, 0, 3); // [out, 3]
+        let w_f = w.narrow(1, 3, input - 3); // [out, C]
+        let features = pointwise(w_f, support); // [B, out, N]
+        let grouped = gather_points(features, neighbours); // [B, out, M * K]
+        let dp = pointwise(w_dp, offsets.reshape([b, 3, m * k])); // [B, out, M * K]
+        let y = self.bn.forward((dp + grouped).reshape([b, out, m, k])); // [B, out, M, K]
+        if self.relu { relu(y) } else { y }
+    }
+}
+
+/// A stack of blocks over grouped neighbours `[dp, f_j]`: the first through
+/// [`ConvBn2d::forward_grouped`], the rest per neighbour (an empty stack gives `[dp, f_j]` itself).
+///
+/// # Shapes
+/// `support: [B, C, N]`, `neighbours: [B * M * K]`, `offsets: [B, 3, M, K]` -> `[B, out, M, K]`.
+pub fn grouped_convs(
+    convs: &[ConvBn2d],
+    support: Tensor<3>,
+    neighbours: Tensor<1, Int>,
+    offsets: Tensor<4>,
+) -> Tensor<4> {
+    let Some((first, rest)) = convs.split_first() else {
+        let [b, _, m, k] = offsets.dims();
+        let c = support.dims()[1];
+        let grouped = gather_points(support, neighbours).reshape([b, c, m, k]); // [B, C, M, K]
+        return Tensor::cat(vec![offsets, grouped], 1); // [B, 3 + C, M, K]
+    };
+    let x = first.forward_grouped(support, neighbours, offsets); // [B, C', M, K]
+    rest.iter().fold(x, |x, conv| conv.forward(x))
 }
 
 /// A bare `Conv1d(in -> out, 1)` with bias, no norm, no activation (the stage-0 head and the

@@ -1,8 +1,7 @@
 //! PointNeXt's local aggregation (openpoints `LocalAggregation`): a ball query over the stage's own
 //! points, `[(p_j - c) / r, f_j]` per neighbour, `Conv2d(C + 3 -> C)` + BN + ReLU, max over neighbours.
 
-use super::conv_bn::ConvBn2d;
-use super::plan::gather_points;
+use super::conv_bn::{ConvBn2d, grouped_convs};
 use burn::prelude::*;
 
 /// Local aggregation `C -> C` over the stage's own points.
@@ -28,13 +27,8 @@ impl LocalAggregation {
         neighbours: Tensor<1, Int>,
         offsets: Tensor<4>,
     ) -> Tensor<3> {
-        let [b, _, m, k] = offsets.dims();
-        let c = features.dims()[1];
-        let grouped = gather_points(features, neighbours).reshape([b, c, m, k]); // [B, C, M, K]
-        let mut x = Tensor::cat(vec![offsets, grouped], 1); // [B, 3 + C, M, K]
-        for conv in &self.convs {
-            x = conv.forward(x); // [B, C, M, K]
-        }
+        let [b, _, m, _] = offsets.dims();
+        let x = grouped_convs(&self.convs, features, neighbours, offsets); // [B, C, M, K]
         let c_out = x.dims()[1];
         x.max_dim(3).reshape([b, c_out, m]) // [B, C, M]
     }

@@ -4,7 +4,7 @@
 //! gives the centre's feature. With `sa_use_res` (PointNeXt-S), a `Conv1d` of the centre's own feature
 //! is added before a final ReLU, and the last convolution has no ReLU of its own.
 
-use super::conv_bn::{Conv1dBias, ConvBn2d};
+use super::conv_bn::{Conv1dBias, ConvBn2d, grouped_convs};
 use super::plan::gather_points;
 use burn::prelude::*;
 use burn::tensor::activation::relu;
@@ -52,16 +52,11 @@ impl SetAbstraction {
         neighbours: Tensor<1, Int>,
         offsets: Tensor<4>,
     ) -> Tensor<3> {
-        let [b, _, m, k] = offsets.dims();
+        let [b, _, m, _] = offsets.dims();
         let identity = self.skipconv.as_ref().map(|skip| {
             skip.forward(gather_points(features.clone(), fps)) // [B, C_out, M]
         });
-        let c = features.dims()[1];
-        let grouped = gather_points(features, neighbours).reshape([b, c, m, k]); // [B, C_in, M, K]
-        let mut x = Tensor::cat(vec![offsets, grouped], 1); // [B, 3 + C_in, M, K]
-        for conv in &self.convs {
-            x = conv.forward(x); // [B, C, M, K]
-        }
+        let x = grouped_convs(&self.convs, features, neighbours, offsets); // [B, C, M, K]
         let c_out = x.dims()[1];
         let pooled = x.max_dim(3).reshape([b, c_out, m]); // [B, C_out, M]
         match identity {

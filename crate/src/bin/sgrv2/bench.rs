@@ -19,6 +19,47 @@ use std::time::Instant;
 pub enum Bench {
     /// One RLBench frame: decode -> 4 cameras -> crop -> FPS to 4800 -> 4096 points.
     Preprocess(PreprocessArgs),
+    /// Network latency per preset at batch 1: the index plan and the tensor forward, separately.
+    Network(NetworkArgs),
+}
+
+/// Arguments of `sgrv2 bench network`.
+#[derive(clap::Args)]
+pub struct NetworkArgs {
+    /// An RLBench episode folder; frame 0's cloud is the input.
+    episode: PathBuf,
+    /// Presets to time, comma-separated.
+    #[arg(long, default_value = "tiny,s,xl")]
+    presets: String,
+    /// Points the network sees (every preset is run at this size).
+    #[arg(long, default_value_t = 4096)]
+    points: usize,
+    /// Timed repetitions after one warm-up run.
+    #[arg(long, default_value_t = 5)]
+    repeats: usize,
+    /// The burn backend: `flex` (always built), or `ndarray`, `cpu`, `tch`, `wgpu` when the binary is
+    /// built with the matching `backend-*` / `wgpu` feature.
+    #[arg(long, default_value = "flex")]
+    backend: String,
+}
+
+/// The device of a backend name, if this binary was built with it.
+fn backend_device(name: &str) -> Result<burn::prelude::Device, String> {
+    use burn::prelude::Device;
+    match name {
+        "flex" => Ok(Device::flex()),
+        #[cfg(feature = "backend-ndarray")]
+        "ndarray" => Ok(Device::ndarray()),
+        #[cfg(feature = "backend-cpu")]
+        "cpu" => Ok(Device::cpu()),
+        #[cfg(feature = "backend-tch")]
+        "tch" => Ok(Device::libtorch()),
+        #[cfg(feature = "wgpu")]
+        "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+        other => Err(format!(
+            "--backend {other}: not built into this binary (build with --features backend-{other}, or wgpu)"
+        )),
+    }
 }
 
 /// Arguments of `sgrv2 bench preprocess`.
@@ -303,9 +344,62 @@ fn preprocess(args: &PreprocessArgs) -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
+fn network(args: &NetworkArgs) -> Result<(), Box<dyn Error>> {
+    use sgrv2::model::{NetworkInput, SgrV2Config};
+    let episode = sgrv2::data::rlbench::import_episode_dir(&args.episode)?;
+    let bounds = SceneBounds::RLBENCH;
+    let full = episode.frames[0].point_cloud(&bounds)?;
+    let cloud = full.select(&PointSampling::deterministic(args.points).sample(&full.xyz));
+    let xyz: Vec<f32> = cloud
+        .xyz
+        .iter()
+        .flat_map(|p| bounds.normalize(p.map(f64::from)))
+        .collect();
+    let rgb: Vec<f32> = cloud
+        .rgb
+        .iter()
+        .flatten()
+        .map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0)
+        .collect();
+    let proprio = [1.0, 0.04, 0.04, 1.0];
+    let device = backend_device(&args.backend)?;
+    println!(
+        "network latency, batch 1, {} points of {} frame 0, backend {} ({} repeats, medians)",
+        args.points, episode.name, args.backend, args.repeats
+    );
+    println!(
+        "{:<8} {:>12} {:>16} {:>14} {:>12}",
+        "preset", "parameters", "index plan ms", "forward ms", "total ms"
+    );
+    for name in args.presets.split(',').map(str::trim) {
+        let mut config = SgrV2Config::by_name(name)
+            .ok_or_else(|| format!("--presets: unknown preset {name}"))?;
+        config.num_points = args.points;
+        let model = config.init(&device);
+        let (t_plan, input) = time(args.repeats, || {
+            NetworkInput::from_arrays(&config, 1, &xyz, &rgb, &proprio, None, &device)
+        });
+        let input = input?;
+        let (t_forward, _) = time(args.repeats, || {
+            let out = model.forward(&input);
+            out.translation.into_data().num_elements()
+                + out.point_targets.into_data().num_elements()
+        });
+        let (plan, _) = summary(&t_plan);
+        let (forward, _) = summary(&t_forward);
+        println!(
+            "{name:<8} {:>12} {plan:>16.1} {forward:>14.1} {:>12.1}",
+            model.trainable_params(),
+            plan + forward
+        );
+    }
+    Ok(())
+}
+
 /// Runs a benchmark.
 pub fn run(bench: &Bench) -> Result<(), Box<dyn Error>> {
     match bench {
         Bench::Preprocess(args) => preprocess(args),
+        Bench::Network(args) => network(args),
     }
 }
