@@ -1,17 +1,21 @@
 #!/usr/bin/env bash
 # Installs what the tests need, skipping whatever is already in place: Debian's chromium and
-# chromium-driver (headless browser tests), the wasm32 target, wasm-pack, and wasm-bindgen-cli at the
-# exact version of the wasm-bindgen crate in Cargo.lock (wasm-pack would otherwise try GitHub).
+# chromium-driver (headless browser tests) and mesa-vulkan-drivers (native wgpu on the CPU), the
+# wasm32 target, wasm-pack, and wasm-bindgen-cli at the exact version of the wasm-bindgen crate in
+# Cargo.lock (wasm-pack would otherwise try GitHub).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
-if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
-  echo "installing chromium and chromium-driver (apt)"
+# Chromium and its driver for the browser tests; Mesa's Vulkan drivers (lavapipe) for native wgpu.
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null \
+  || ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
+  echo "installing chromium, chromium-driver and mesa-vulkan-drivers (apt)"
   as_root apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq chromium chromium-driver >/dev/null
+  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq \
+    chromium chromium-driver mesa-vulkan-drivers >/dev/null
 fi
 
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then

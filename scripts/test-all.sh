@@ -32,6 +32,13 @@ cargo clippy --workspace --all-targets --features sgrv2/cli --release -- -D warn
 step "native tests (release)"
 cargo test --workspace --features sgrv2/cli --release
 
+if [ -n "${SGRV2_TEST_WGPU:-}" ]; then
+  # Opt-in: a second build of the burn stack with wgpu (about 20 minutes cold here) and about
+  # 3 minutes of shader compilation on Mesa's lavapipe.
+  step "native wgpu test (SGRV2_TEST_WGPU is set)"
+  cargo test -p sgrv2 --features wgpu --release --test wgpu_network
+fi
+
 step "wasm tests in headless Chromium"
 (cd crate && wasm-pack test --headless --chrome --release --test wasm_browser --test wasm_network)
 

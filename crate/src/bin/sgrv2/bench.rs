@@ -48,7 +48,9 @@ fn backend_device(name: &str) -> Result<burn::prelude::Device, String> {
     use burn::prelude::Device;
     match name {
         "flex" => Ok(Device::flex()),
+        // NOTE: burn 0.22 deprecates ndarray in favour of flex; it stays here only to be measured.
         #[cfg(feature = "backend-ndarray")]
+        #[allow(deprecated)]
         "ndarray" => Ok(Device::ndarray()),
         #[cfg(feature = "backend-cpu")]
         "cpu" => Ok(Device::cpu()),
