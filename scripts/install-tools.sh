@@ -1,22 +1,34 @@
 #!/usr/bin/env bash
 # Installs what the tests need, skipping whatever is already in place: Debian's chromium and
-# chromium-driver (headless browser tests) and mesa-vulkan-drivers (native wgpu on the CPU), the
-# wasm32 target, wasm-pack, and wasm-bindgen-cli at the exact version of the wasm-bindgen crate in
-# Cargo.lock (wasm-pack would otherwise try GitHub).
+# chromium-driver (headless browser tests), a C toolchain, mesa-vulkan-drivers when the native wgpu
+# test is asked for, rustfmt and clippy, the wasm32 target, wasm-pack, and wasm-bindgen-cli at the
+# exact version of the wasm-bindgen crate in Cargo.lock (wasm-pack would otherwise try GitHub).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export PATH="$HOME/.cargo/bin:$PATH"
+export PATH="${CARGO_HOME:-${HOME:-/root}/.cargo}/bin:$PATH"
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
-# Chromium and its driver for the browser tests; Mesa's Vulkan drivers (lavapipe) for native wgpu.
-if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null \
-  || ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
-  echo "installing chromium, chromium-driver and mesa-vulkan-drivers (apt)"
-  as_root apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq \
-    chromium chromium-driver mesa-vulkan-drivers >/dev/null
+# Chromium and its driver for the browser tests; a C toolchain for crates that build C; Mesa's
+# Vulkan drivers (lavapipe) for native wgpu, when its test is asked for (SGRV2_TEST_WGPU).
+packages=()
+command -v chromium >/dev/null || packages+=(chromium)
+command -v chromedriver >/dev/null || packages+=(chromium-driver)
+command -v cc >/dev/null || packages+=(build-essential pkg-config)
+if [ -n "${SGRV2_TEST_WGPU:-}" ] && ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
+  packages+=(mesa-vulkan-drivers)
 fi
+if [ ${#packages[@]} -gt 0 ]; then
+  echo "installing ${packages[*]} (apt)"
+  as_root apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "${packages[@]}" >/dev/null
+fi
+
+if ! command -v rustup >/dev/null; then
+  echo "error: rustup is needed (the toolchain must be rustc >= 1.95 with the wasm32 target)" >&2
+  exit 1
+fi
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
 
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   rustup target add wasm32-unknown-unknown

@@ -43,8 +43,7 @@ fn truncated_png() {
     let err = import(&files).unwrap_err();
     assert!(matches!(err, DataError::Png { .. }), "{err}");
     assert!(
-        err.to_string()
-            .starts_with("drop/episode0/front_rgb/5.png: not a readable PNG"),
+        err.to_string().starts_with("drop/episode0/front_rgb/5.png: not a readable PNG"),
         "{err}"
     );
 }
@@ -52,16 +51,10 @@ fn truncated_png() {
 #[test]
 fn not_a_png() {
     let mut files = real_episode();
-    files.insert(
-        "wrist_depth/0.png",
-        b"\xff\xd8\xff\xe0 this is a JPEG".to_vec(),
-    );
+    files.insert("wrist_depth/0.png", b"\xff\xd8\xff\xe0 this is a JPEG".to_vec());
     let err = import(&files).unwrap_err();
     assert!(matches!(err, DataError::Png { .. }), "{err}");
-    assert!(
-        err.to_string().contains("drop/episode0/wrist_depth/0.png"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("drop/episode0/wrist_depth/0.png"), "{err}");
 }
 
 #[test]
@@ -91,10 +84,7 @@ fn missing_camera_folder() {
         matches!(&err, DataError::MissingCamera { folder, .. } if folder == "right_shoulder_depth"),
         "{err}"
     );
-    assert!(
-        err.to_string()
-            .starts_with("drop/episode0: camera folder `right_shoulder_depth`")
-    );
+    assert!(err.to_string().starts_with("drop/episode0: camera folder `right_shoulder_depth`"));
 }
 
 #[test]
@@ -115,13 +105,9 @@ fn truncated_pickle() {
     for cut in [10, bytes.len() / 3, bytes.len() - 1] {
         files.insert("low_dim_obs.pkl", bytes[..cut].to_vec());
         let err = import(&files).unwrap_err();
+        assert!(matches!(err, DataError::Pickle { .. }), "cut at {cut}: {err}");
         assert!(
-            matches!(err, DataError::Pickle { .. }),
-            "cut at {cut}: {err}"
-        );
-        assert!(
-            err.to_string()
-                .starts_with("drop/episode0/low_dim_obs.pkl: not a readable pickle")
+            err.to_string().starts_with("drop/episode0/low_dim_obs.pkl: not a readable pickle")
         );
     }
 }
@@ -132,10 +118,7 @@ fn pickle_with_unexpected_types() {
     let bytes = files.get("low_dim_obs.pkl").unwrap().to_vec();
     // Rename the first `gripper_pose` key to a same-length name: the field is then missing.
     let needle = b"gripper_pose";
-    let at = bytes
-        .windows(needle.len())
-        .position(|w| w == needle)
-        .unwrap();
+    let at = bytes.windows(needle.len()).position(|w| w == needle).unwrap();
     let mut renamed = bytes.clone();
     renamed[at..at + needle.len()].copy_from_slice(b"gripper_posX");
     files.insert("low_dim_obs.pkl", renamed);
@@ -147,26 +130,15 @@ fn pickle_with_unexpected_types() {
     // A pickle of the wrong shape altogether: a plain list of numbers.
     files.insert("low_dim_obs.pkl", b"\x80\x03]q\x00(K\x01K\x02e.".to_vec());
     let err = import(&files).unwrap_err();
-    assert!(
-        err.to_string().contains("field `_observations[0]`"),
-        "{err}"
-    );
-    assert!(
-        err.to_string()
-            .contains("expected an Observation, found int 1"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("field `_observations[0]`"), "{err}");
+    assert!(err.to_string().contains("expected an Observation, found int 1"), "{err}");
 }
 
 /// Replaces the 8 bytes of the first float64 equal to `value` after `key` in a pickle.
 fn patch_float_after(bytes: &mut [u8], key: &[u8], value: f64, new: f64) {
     let start = bytes.windows(key.len()).position(|w| w == key).unwrap();
     let pattern = value.to_be_bytes();
-    let at = start
-        + bytes[start..]
-            .windows(8)
-            .position(|w| w == pattern)
-            .unwrap();
+    let at = start + bytes[start..].windows(8).position(|w| w == pattern).unwrap();
     bytes[at..at + 8].copy_from_slice(&new.to_be_bytes());
 }
 
@@ -205,10 +177,7 @@ fn non_finite_depth() {
 #[test]
 fn empty_cloud_after_cropping() {
     let episode = import(&real_episode()).unwrap();
-    let far_away = SceneBounds {
-        min: [10.0, 10.0, 10.0],
-        max: [11.0, 11.0, 11.0],
-    };
+    let far_away = SceneBounds { min: [10.0, 10.0, 10.0], max: [11.0, 11.0, 11.0] };
     let err = episode.frames[0].point_cloud(&far_away).unwrap_err();
     assert_eq!(
         err.to_string(),

@@ -16,25 +16,14 @@ use sgrv2_tests::rlbench_episode;
 /// about the centre so that it can be shifted without leaving the bounds.
 fn cloud() -> (Vec<f32>, Vec<f32>) {
     let episode = import_episode_dir(&rlbench_episode(0)).unwrap();
-    let full = episode.frames[0]
-        .point_cloud(&SceneBounds::RLBENCH)
-        .unwrap();
+    let full = episode.frames[0].point_cloud(&SceneBounds::RLBENCH).unwrap();
     let cloud = full.select(&PointSampling::deterministic(4096).sample(&full.xyz));
     let xyz = cloud
         .xyz
         .iter()
-        .flat_map(|p| {
-            SceneBounds::RLBENCH
-                .normalize(p.map(f64::from))
-                .map(|x| x * 0.8)
-        })
+        .flat_map(|p| SceneBounds::RLBENCH.normalize(p.map(f64::from)).map(|x| x * 0.8))
         .collect();
-    let rgb = cloud
-        .rgb
-        .iter()
-        .flatten()
-        .map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0)
-        .collect();
+    let rgb = cloud.rgb.iter().flatten().map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0).collect();
     (xyz, rgb)
 }
 
@@ -42,16 +31,9 @@ const PROPRIO: [f32; 4] = [1.0, 0.04, 0.04, 1.0];
 
 fn run(model: &SgrV2, xyz: &[f32], rgb: &[f32], batch: usize) -> SgrV2Output {
     let proprio: Vec<f32> = PROPRIO.repeat(batch);
-    let input = NetworkInput::from_arrays(
-        &model.config,
-        batch,
-        xyz,
-        rgb,
-        &proprio,
-        None,
-        &Device::flex(),
-    )
-    .unwrap();
+    let input =
+        NetworkInput::from_arrays(&model.config, batch, xyz, rgb, &proprio, None, &Device::flex())
+            .unwrap();
     model.forward(&input)
 }
 
@@ -69,15 +51,8 @@ fn seeded(config: &SgrV2Config) -> SgrV2 {
 fn shifting_the_cloud_shifts_the_prediction_by_the_same_amount() {
     let (xyz, rgb) = cloud();
     let shift = [0.1f32, -0.08, 0.05];
-    let shifted: Vec<f32> = xyz
-        .iter()
-        .enumerate()
-        .map(|(i, x)| x + shift[i % 3])
-        .collect();
-    assert!(
-        shifted.iter().all(|x| x.abs() <= 1.0),
-        "the shifted cloud stays inside the bounds"
-    );
+    let shifted: Vec<f32> = xyz.iter().enumerate().map(|(i, x)| x + shift[i % 3]).collect();
+    assert!(shifted.iter().all(|x| x.abs() <= 1.0), "the shifted cloud stays inside the bounds");
 
     let relative = seeded(&SgrV2Config::s());
     let a = values(run(&relative, &xyz, &rgb, 1).translation);
@@ -96,13 +71,8 @@ fn shifting_the_cloud_shifts_the_prediction_by_the_same_amount() {
     let absolute = seeded(&config);
     let a = values(run(&absolute, &xyz, &rgb, 1).translation);
     let b = values(run(&absolute, &shifted, &rgb, 1).translation);
-    let error: f32 = (0..3)
-        .map(|i| (b[i] - a[i] - shift[i]).abs())
-        .fold(0.0, f32::max);
-    assert!(
-        error > 0.04,
-        "the absolute-position network must not follow the shift ({error})"
-    );
+    let error: f32 = (0..3).map(|i| (b[i] - a[i] - shift[i]).abs()).fold(0.0, f32::max);
+    assert!(error > 0.04, "the absolute-position network must not follow the shift ({error})");
 }
 
 #[test]
@@ -117,15 +87,9 @@ fn point_weights_of_every_head_sum_to_one() {
     ] {
         let w = values(w);
         let sum: f32 = w.iter().sum();
-        assert!(
-            (sum - 1.0).abs() < 1e-4 && w.iter().all(|&x| x >= 0.0),
-            "{head}: {sum}"
-        );
+        assert!((sum - 1.0).abs() < 1e-4 && w.iter().all(|&x| x >= 0.0), "{head}: {sum}");
     }
-    for (probs, groups) in [
-        (values(out.rotation_probs), 3),
-        (values(out.gripper_probs), 1),
-    ] {
+    for (probs, groups) in [(values(out.rotation_probs), 3), (values(out.gripper_probs), 1)] {
         for g in probs.chunks(probs.len() / groups) {
             assert!((g.iter().sum::<f32>() - 1.0).abs() < 1e-4);
         }
@@ -148,11 +112,7 @@ fn batch_norm_uses_running_statistics_in_inference() {
     let batch_xyz = [xyz.clone(), other_xyz].concat();
     let batch_rgb = [rgb.clone(), other_rgb].concat();
     let together = values(run(&model, &batch_xyz, &batch_rgb, 2).point_targets);
-    let diff = alone
-        .iter()
-        .zip(&together)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f32::max);
+    let diff = alone.iter().zip(&together).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
     assert!(diff < 1e-5, "{diff}");
 }
 
@@ -186,11 +146,7 @@ fn weights_round_trip_and_load_errors_name_the_tensor() {
     };
     let before = values(run(&fresh, &xyz, &rgb, 1).translation);
     let report = load_weights(&mut fresh, bytes.clone(), "saved.safetensors").unwrap();
-    assert_eq!(
-        report.applied,
-        150 - 18,
-        "every tensor but num_batches_tracked: {report:?}"
-    );
+    assert_eq!(report.applied, 150 - 18, "every tensor but num_batches_tracked: {report:?}");
     let a = values(run(&model, &xyz, &rgb, 1).point_targets);
     let b = values(run(&fresh, &xyz, &rgb, 1).point_targets);
     assert_eq!(a, b, "identical outputs after the round trip");
@@ -219,18 +175,10 @@ fn weights_round_trip_and_load_errors_name_the_tensor() {
         })
         .collect();
     let broken = safetensors::serialize(views, None).unwrap();
-    let err = load_weights(&mut fresh, broken, "broken.safetensors")
-        .unwrap_err()
-        .to_string();
+    let err = load_weights(&mut fresh, broken, "broken.safetensors").unwrap_err().to_string();
     assert!(err.starts_with("broken.safetensors: "), "{err}");
-    assert!(
-        err.contains("missing 1 tensor(s): point_network.head.head.1.1.running_var"),
-        "{err}"
-    );
-    assert!(
-        err.contains("tensor `f_trans2.linear.weight` has shape"),
-        "{err}"
-    );
+    assert!(err.contains("missing 1 tensor(s): point_network.head.head.1.1.running_var"), "{err}");
+    assert!(err.contains("tensor `f_trans2.linear.weight` has shape"), "{err}");
 }
 
 #[test]
@@ -238,11 +186,8 @@ fn a_wrapper_prefix_is_tolerated() {
     let model = seeded(&SgrV2Config::s());
     let bytes = save_weights(&model).unwrap();
     let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let renamed: Vec<(String, safetensors::tensor::TensorView)> = file
-        .tensors()
-        .into_iter()
-        .map(|(n, v)| (format!("_sgr_net.module.{n}"), v))
-        .collect();
+    let renamed: Vec<(String, safetensors::tensor::TensorView)> =
+        file.tensors().into_iter().map(|(n, v)| (format!("_sgr_net.module.{n}"), v)).collect();
     let prefixed = safetensors::serialize(renamed, None).unwrap();
     let mut fresh = SgrV2Config::s().init(&Device::flex());
     let report = load_weights(&mut fresh, prefixed, "checkpoint.safetensors").unwrap();

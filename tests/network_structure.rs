@@ -9,9 +9,7 @@ use sgrv2_tests::repo_root;
 /// `(name, shape)` of every tensor in a reference list, without `num_batches_tracked` and without the
 /// CLIP trunk (`semantic_model.*`), which this project does not build.
 fn reference(file: &str) -> Vec<(String, Vec<usize>)> {
-    let path = repo_root()
-        .join("../shared/reference/state-dict-keys")
-        .join(file);
+    let path = repo_root().join("../shared/reference/state-dict-keys").join(file);
     let text = std::fs::read_to_string(&path).unwrap();
     text.lines()
         .filter(|l| !l.trim().is_empty())
@@ -19,10 +17,7 @@ fn reference(file: &str) -> Vec<(String, Vec<usize>)> {
             let mut cols = line.split('\t');
             let name = cols.next().unwrap().to_string();
             let shape = cols.next().unwrap().trim_matches(['[', ']']);
-            let shape = shape
-                .split(',')
-                .filter_map(|d| d.trim().parse().ok())
-                .collect();
+            let shape = shape.split(',').filter_map(|d| d.trim().parse().ok()).collect();
             (name, shape)
         })
         .filter(|(n, _)| !n.ends_with("num_batches_tracked") && !n.starts_with("semantic_model."))
@@ -42,10 +37,7 @@ fn check(config: SgrV2Config, file: &str) {
     let got = ours(&config);
     let missing: Vec<_> = want.iter().filter(|w| !got.contains(w)).collect();
     let extra: Vec<_> = got.iter().filter(|g| !want.contains(g)).collect();
-    assert!(
-        missing.is_empty() && extra.is_empty(),
-        "{file}: missing {missing:?}\nextra {extra:?}"
-    );
+    assert!(missing.is_empty() && extra.is_empty(), "{file}: missing {missing:?}\nextra {extra:?}");
 }
 
 #[test]
@@ -71,26 +63,14 @@ fn xl_with_semantic_matches_the_authors_state_dict() {
 #[test]
 fn trainable_parameter_counts_match_the_spec() {
     let device = Device::flex();
-    assert_eq!(
-        SgrV2Config::xl().init(&device).trainable_params(),
-        42_245_315
-    );
+    assert_eq!(SgrV2Config::xl().init(&device).trainable_params(), 42_245_315);
     assert_eq!(SgrV2Config::s().init(&device).trainable_params(), 1_453_507);
-    assert_eq!(
-        SgrV2Config::xl()
-            .with_semantic()
-            .init(&device)
-            .trainable_params(),
-        42_900_931
-    );
+    assert_eq!(SgrV2Config::xl().with_semantic().init(&device).trainable_params(), 42_900_931);
     assert_eq!(SgrV2Config::b().init(&device).trainable_params(), 4_489_123);
     // The parity fixture's B-semfeat network (4,521,891) leaves out the 2048 -> 128 projection.
     let projection = 2048 * 128 + 128;
     assert_eq!(
-        SgrV2Config::b()
-            .with_semantic()
-            .init(&device)
-            .trainable_params(),
+        SgrV2Config::b().with_semantic().init(&device).trainable_params(),
         4_521_891 + projection
     );
     // State-dict tensors (with num_batches_tracked, as the spec counts them): 388 and 150.

@@ -14,18 +14,8 @@ fn fixture(name: &str) -> Vec<u8> {
 }
 
 fn max_diff(a: &Array<f32>, b: &Array<f32>) -> f32 {
-    assert_eq!(
-        a.values.len(),
-        b.values.len(),
-        "sizes {:?} vs {:?}",
-        a.shape,
-        b.shape
-    );
-    a.values
-        .iter()
-        .zip(&b.values)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f32::max)
+    assert_eq!(a.values.len(), b.values.len(), "sizes {:?} vs {:?}", a.shape, b.shape);
+    a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
 }
 
 struct Run {
@@ -35,20 +25,13 @@ struct Run {
 
 impl Run {
     fn new(name: &str, config: SgrV2Config) -> Self {
-        Self {
-            file: fixture(name),
-            config,
-        }
+        Self { file: fixture(name), config }
     }
 
     fn check(&self, tolerances: &[(&str, f32)]) {
         let device = Device::flex();
         let file = TensorFile::parse(&self.file, "fixture").unwrap();
-        let get = |n: &str| {
-            file.floats(n, &[])
-                .unwrap()
-                .unwrap_or_else(|| panic!("no {n}"))
-        };
+        let get = |n: &str| file.floats(n, &[]).unwrap().unwrap_or_else(|| panic!("no {n}"));
         let xyz = get("input.xyz");
         let rgb = get("input.rgb");
         let proprio = get("input.proprio");
@@ -58,17 +41,11 @@ impl Run {
         assert!(report.applied > 100, "{report:?}");
 
         // Indices, exactly.
-        let points: Vec<[f32; 3]> = xyz
-            .values
-            .chunks_exact(3)
-            .map(|p| [p[0], p[1], p[2]])
-            .collect();
+        let points: Vec<[f32; 3]> =
+            xyz.values.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
         let plan = CloudPlan::new(&self.config.backbone, &points, true);
         for stage in 1..5 {
-            let want = file
-                .ints(&format!("debug.idx.fps.stage{stage}"))
-                .unwrap()
-                .unwrap();
+            let want = file.ints(&format!("debug.idx.fps.stage{stage}")).unwrap().unwrap();
             let got: Vec<i64> = plan.fps[stage].iter().map(|&i| i64::from(i)).collect();
             assert_eq!(got, want.values, "fps stage {stage}");
             for (block, grouping) in plan.groupings[stage].iter().enumerate() {
@@ -77,34 +54,21 @@ impl Run {
                 } else {
                     format!("point_network.encoder.encoder.{stage}.{block}.convs")
                 };
-                let want = file
-                    .ints(&format!("debug.idx.ballquery.{module}"))
-                    .unwrap()
-                    .unwrap();
+                let want = file.ints(&format!("debug.idx.ballquery.{module}")).unwrap().unwrap();
                 let got: Vec<i64> = grouping.indices.iter().map(|&i| i64::from(i)).collect();
                 assert_eq!(got, want.values, "ball query {module}");
             }
         }
         for j in 0..4 {
             let module = format!("point_network.decoder.decoder.{j}.0");
-            let want = file
-                .ints(&format!("debug.idx.three_nn.{module}"))
-                .unwrap()
-                .unwrap();
-            let got: Vec<i64> = plan.interpolation_indices[j]
-                .iter()
-                .flatten()
-                .map(|&i| i64::from(i))
-                .collect();
+            let want = file.ints(&format!("debug.idx.three_nn.{module}")).unwrap().unwrap();
+            let got: Vec<i64> =
+                plan.interpolation_indices[j].iter().flatten().map(|&i| i64::from(i)).collect();
             assert_eq!(got, want.values, "three_nn {module}");
             let want = get(&format!("debug.feat.three_nn_weight.{module}"));
             let got = Array {
                 shape: want.shape.clone(),
-                values: plan.interpolation_weights[j]
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .collect(),
+                values: plan.interpolation_weights[j].iter().flatten().copied().collect(),
             };
             assert!(max_diff(&got, &want) <= 1e-6, "three_nn weights {module}");
         }
@@ -171,11 +135,7 @@ fn b_without_semantic() {
 
 #[test]
 fn b_with_semantic_features() {
-    Run::new(
-        "sgrv2_b_semfeat.safetensors",
-        SgrV2Config::b().with_semantic_features(),
-    )
-    .check(&[
+    Run::new("sgrv2_b_semfeat.safetensors", SgrV2Config::b().with_semantic_features()).check(&[
         ("output.translation", 2e-5),
         ("output.rotation_probs", 9e-6),
         ("output.gripper_probs", 7e-6),

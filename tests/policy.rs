@@ -9,7 +9,7 @@ use sgrv2_tests::rlbench_episode;
 fn policy() -> Policy {
     let device = Device::flex();
     device.seed(3);
-    Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &device)
+    Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &device).unwrap()
 }
 
 #[test]
@@ -30,10 +30,7 @@ fn predicts_a_keyframe_from_a_real_observation() {
     assert_eq!(again.action, p.action);
     assert_eq!(again.points, p.points);
     // The time feature matters.
-    assert_ne!(
-        policy.predict(&episode.frames[0], 5).unwrap().point_targets,
-        p.point_targets
-    );
+    assert_ne!(policy.predict(&episode.frames[0], 5).unwrap().point_targets, p.point_targets);
 }
 
 #[test]
@@ -59,9 +56,6 @@ fn model_folder_round_trip_and_errors() {
     );
     let err =
         Policy::from_bytes("{ not json", Vec::new(), "models/x", &Device::flex()).unwrap_err();
-    assert!(
-        err.to_string().starts_with("models/x/config.json: "),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("models/x/config.json: "), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -9,7 +9,5 @@ pub fn repo_root() -> PathBuf {
 
 /// A real RLBench `reach_target` episode (`0` or `1`) in `../shared/rlbench`.
 pub fn rlbench_episode(k: usize) -> PathBuf {
-    repo_root().join(format!(
-        "../shared/rlbench/reach_target/variation0/episodes/episode{k}"
-    ))
+    repo_root().join(format!("../shared/rlbench/reach_target/variation0/episodes/episode{k}"))
 }

@@ -20,10 +20,7 @@ pub struct TensorFile<'a> {
 }
 
 fn error(file: &str, reason: String) -> ModelError {
-    ModelError::Weights {
-        file: file.into(),
-        reason,
-    }
+    ModelError::Weights { file: file.into(), reason }
 }
 
 impl<'a> TensorFile<'a> {
@@ -31,19 +28,12 @@ impl<'a> TensorFile<'a> {
     pub fn parse(bytes: &'a [u8], file: &str) -> Result<Self, ModelError> {
         let tensors = SafeTensors::deserialize(bytes)
             .map_err(|e| error(file, format!("not a safetensors file: {e}")))?;
-        Ok(Self {
-            file: file.into(),
-            tensors,
-        })
+        Ok(Self { file: file.into(), tensors })
     }
 
     /// The tensor names in the file.
     pub fn names(&self) -> Vec<String> {
-        self.tensors
-            .names()
-            .into_iter()
-            .map(str::to_string)
-            .collect()
+        self.tensors.names().into_iter().map(str::to_string).collect()
     }
 
     fn view(&self, name: &str, prefixes: &[&str]) -> Option<TensorView<'_>> {
@@ -52,7 +42,7 @@ impl<'a> TensorFile<'a> {
             .find_map(|p| self.tensors.tensor(&format!("{p}{name}")).ok())
     }
 
-    /// The float array `name` (or `<prefix>name`), as f32 (f64 and f16 are converted).
+    /// The float array `name` (or `<prefix>name`), as f32 (f64 is converted).
     pub fn floats(&self, name: &str, prefixes: &[&str]) -> Result<Option<Array<f32>>, ModelError> {
         let Some(view) = self.view(name, prefixes) else {
             return Ok(None);
@@ -76,10 +66,7 @@ impl<'a> TensorFile<'a> {
                 ));
             }
         };
-        Ok(Some(Array {
-            shape: view.shape().to_vec(),
-            values,
-        }))
+        Ok(Some(Array { shape: view.shape().to_vec(), values }))
     }
 
     /// The integer array `name`, as i64 (i32 and i64 are read).
@@ -104,10 +91,7 @@ impl<'a> TensorFile<'a> {
                 ));
             }
         };
-        Ok(Some(Array {
-            shape: view.shape().to_vec(),
-            values,
-        }))
+        Ok(Some(Array { shape: view.shape().to_vec(), values }))
     }
 }
 
@@ -116,11 +100,7 @@ pub fn write_floats(arrays: &[(String, Array<f32>)]) -> Result<Vec<u8>, ModelErr
     let bytes: Vec<(String, Vec<u8>, Vec<usize>)> = arrays
         .iter()
         .map(|(name, a)| {
-            (
-                name.clone(),
-                a.values.iter().flat_map(|v| v.to_le_bytes()).collect(),
-                a.shape.clone(),
-            )
+            (name.clone(), a.values.iter().flat_map(|v| v.to_le_bytes()).collect(), a.shape.clone())
         })
         .collect();
     let views = bytes
@@ -129,11 +109,14 @@ pub fn write_floats(arrays: &[(String, Array<f32>)]) -> Result<Vec<u8>, ModelErr
             TensorView::new(Dtype::F32, shape.clone(), data).map(|v| (name.clone(), v))
         })
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| error("(output)", e.to_string()))?;
-    safetensors::serialize(views, None).map_err(|e| error("(output)", e.to_string()))
+        .map_err(|e| error("(writing tensors)", e.to_string()))?;
+    safetensors::serialize(views, None).map_err(|e| error("(writing tensors)", e.to_string()))
 }
 
 /// Reads a tensor back as an array (a synchronous read: native backends only).
+///
+/// # Shapes
+/// `tensor: [d_0, ..]` -> `shape = [d_0, ..]`, values row-major.
 pub fn to_array<const D: usize>(
     tensor: burn::prelude::Tensor<D>,
 ) -> Result<Array<f32>, ModelError> {
@@ -141,41 +124,26 @@ pub fn to_array<const D: usize>(
     let values = tensor
         .into_data()
         .try_into_vec_as::<f32>()
-        .map_err(|e| error("(tensor)", format!("{e:?}")))?;
+        .map_err(|e| error("(reading a tensor)", format!("{e:?}")))?;
     Ok(Array { shape, values })
 }
 
 /// The network's outputs under the parity tool's names (`translation`, `rotation_probs`, ...).
+///
+/// # Shapes
+/// As [`crate::model::SgrV2Output`]'s fields (`translation [B, 3]`, ..., `point_weights_* [B, N]`).
 pub fn output_arrays(
     out: &crate::model::SgrV2Output,
 ) -> Result<Vec<(String, Array<f32>)>, ModelError> {
     Ok(vec![
         ("translation".into(), to_array(out.translation.clone())?),
-        (
-            "rotation_probs".into(),
-            to_array(out.rotation_probs.clone())?,
-        ),
+        ("rotation_probs".into(), to_array(out.rotation_probs.clone())?),
         ("gripper_probs".into(), to_array(out.gripper_probs.clone())?),
-        (
-            "collision_probs".into(),
-            to_array(out.collision_probs.clone())?,
-        ),
+        ("collision_probs".into(), to_array(out.collision_probs.clone())?),
         ("point_targets".into(), to_array(out.point_targets.clone())?),
-        (
-            "point_weights_translation".into(),
-            to_array(out.point_weights_translation.clone())?,
-        ),
-        (
-            "point_weights_rotation".into(),
-            to_array(out.point_weights_rotation.clone())?,
-        ),
-        (
-            "point_weights_gripper".into(),
-            to_array(out.point_weights_gripper.clone())?,
-        ),
-        (
-            "point_weights_collision".into(),
-            to_array(out.point_weights_collision.clone())?,
-        ),
+        ("point_weights_translation".into(), to_array(out.point_weights_translation.clone())?),
+        ("point_weights_rotation".into(), to_array(out.point_weights_rotation.clone())?),
+        ("point_weights_gripper".into(), to_array(out.point_weights_gripper.clone())?),
+        ("point_weights_collision".into(), to_array(out.point_weights_collision.clone())?),
     ])
 }

@@ -28,10 +28,7 @@ pub const AUTHORS_TO_OURS: &[(&str, &str)] = &[
     (r"^f_", "heads.f_"),
     // `nn.Sequential(conv, bn, act)`: `.0` is the convolution, `.1` the norm.
     (r"\.(\d+)\.0\.(weight|bias)$", ".$1.conv.$2"),
-    (
-        r"\.(\d+)\.1\.(weight|bias|running_mean|running_var)$",
-        ".$1.bn.$2",
-    ),
+    (r"\.(\d+)\.1\.(weight|bias|running_mean|running_var)$", ".$1.bn.$2"),
     (r"skipconv\.0\.(weight|bias)$", "skipconv.conv.$1"),
 ];
 
@@ -43,10 +40,7 @@ pub const OURS_TO_AUTHORS: &[(&str, &str)] = &[
 ];
 
 fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
-    table
-        .iter()
-        .filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to)))
-        .collect()
+    table.iter().filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to))).collect()
 }
 
 fn ours_to_authors() -> &'static [(Regex, &'static str)] {
@@ -59,9 +53,7 @@ fn ours_to_authors() -> &'static [(Regex, &'static str)] {
 pub fn to_authors_name(path: &str) -> String {
     ours_to_authors()
         .iter()
-        .fold(path.to_string(), |name, (re, to)| {
-            re.replace_all(&name, *to).into_owned()
-        })
+        .fold(path.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
 }
 
 /// What loading did.
@@ -85,40 +77,24 @@ pub fn load_weights(
     let adapter = PyTorchToBurnAdapter.chain(FloatCastAdapter::to(DType::F32));
     let mut store = AUTHORS_TO_OURS
         .iter()
-        .fold(
-            SafetensorsStore::from_bytes(Some(bytes)),
-            |s, (from, to)| s.with_key_remapping(*from, *to),
-        )
+        .fold(SafetensorsStore::from_bytes(Some(bytes)), |s, (from, to)| {
+            s.with_key_remapping(*from, *to)
+        })
         .with_from_adapter(adapter)
         .skip_enum_variants(true)
         .allow_partial(true)
         .validate(false);
     let result = model
         .load_from(&mut store)
-        .map_err(|e| ModelError::Weights {
-            file: file.into(),
-            reason: e.to_string(),
-        })?;
+        .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
     let mut problems = Vec::new();
     if !result.missing.is_empty() {
-        let names: Vec<String> = result
-            .missing
-            .iter()
-            .map(|(p, _)| to_authors_name(p))
-            .collect();
-        problems.push(format!(
-            "missing {} tensor(s): {}",
-            names.len(),
-            names.join(", ")
-        ));
+        let names: Vec<String> = result.missing.iter().map(|(p, _)| to_authors_name(p)).collect();
+        problems.push(format!("missing {} tensor(s): {}", names.len(), names.join(", ")));
     }
     for error in &result.errors {
         problems.push(match error {
-            ApplyError::ShapeMismatch {
-                path,
-                expected,
-                found,
-            } => format!(
+            ApplyError::ShapeMismatch { path, expected, found } => format!(
                 "tensor `{}` has shape {:?}, the network needs {:?}",
                 to_authors_name(path),
                 found.to_vec(),
@@ -128,33 +104,20 @@ pub fn load_weights(
         });
     }
     if !problems.is_empty() {
-        return Err(ModelError::Weights {
-            file: file.into(),
-            reason: problems.join("; "),
-        });
+        return Err(ModelError::Weights { file: file.into(), reason: problems.join("; ") });
     }
-    Ok(LoadReport {
-        applied: result.applied.len(),
-        unexpected: result.unused,
-    })
+    Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused })
 }
 
 /// Saves `model`'s weights as safetensors bytes under the authors' names.
 pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
-    let error = |e: String| ModelError::Weights {
-        file: "(saving)".into(),
-        reason: e,
-    };
+    let error = |e: String| ModelError::Weights { file: "(saving)".into(), reason: e };
     let mut store = OURS_TO_AUTHORS
         .iter()
-        .fold(SafetensorsStore::from_bytes(None), |s, (from, to)| {
-            s.with_key_remapping(*from, *to)
-        })
+        .fold(SafetensorsStore::from_bytes(None), |s, (from, to)| s.with_key_remapping(*from, *to))
         .with_to_adapter(BurnToPyTorchAdapter)
         .skip_enum_variants(true);
-    model
-        .save_into(&mut store)
-        .map_err(|e| error(e.to_string()))?;
+    model.save_into(&mut store).map_err(|e| error(e.to_string()))?;
     store.get_bytes().map_err(|e| error(e.to_string()))
 }
 
@@ -165,19 +128,45 @@ pub fn load_weights_file(
     path: &std::path::Path,
 ) -> Result<LoadReport, ModelError> {
     let shown = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| ModelError::Weights {
-        file: shown.clone(),
-        reason: e.to_string(),
-    })?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| ModelError::Weights { file: shown.clone(), reason: e.to_string() })?;
     load_weights(model, bytes, &shown)
 }
 
 /// Saves weights to a safetensors file.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn save_weights_file(model: &SgrV2, path: &std::path::Path) -> Result<(), ModelError> {
-    let bytes = save_weights(model)?;
-    std::fs::write(path, bytes).map_err(|e| ModelError::Weights {
-        file: path.display().to_string(),
-        reason: e.to_string(),
-    })
+    let error = |reason: String| ModelError::Weights { file: path.display().to_string(), reason };
+    let bytes = save_weights(model).map_err(|e| match e {
+        ModelError::Weights { reason, .. } => error(reason),
+        other => other,
+    })?;
+    std::fs::write(path, bytes).map_err(|e| error(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_name_tables_compile_and_invert_each_other() {
+        assert_eq!(compiled(AUTHORS_TO_OURS).len(), AUTHORS_TO_OURS.len());
+        assert_eq!(compiled(OURS_TO_AUTHORS).len(), OURS_TO_AUTHORS.len());
+        let theirs = compiled(AUTHORS_TO_OURS);
+        for name in [
+            "point_network.encoder.encoder.0.0.convs.0.0.bias",
+            "point_network.encoder.encoder.1.0.skipconv.0.weight",
+            "point_network.encoder.encoder.2.3.convs.convs.0.1.running_var",
+            "point_network.decoder.decoder.1.0.convs.1.1.weight",
+            "point_network.head.head.0.0.weight",
+            "f_rot_attention2.linear.bias",
+            "downsample_layer_list.0.conv2d.weight",
+        ] {
+            let ours = theirs.iter().fold(format!("_sgr_net.module.{name}"), |n, (re, to)| {
+                re.replace_all(&n, *to).into_owned()
+            });
+            // burn-store's adapters rename BatchNorm's weight / bias; the tables leave them alone.
+            assert_eq!(to_authors_name(&ours), name, "via {ours}");
+        }
+    }
 }

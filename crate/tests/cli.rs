@@ -5,26 +5,18 @@
 use std::process::Command;
 
 fn episode(k: usize) -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!(
-        "../../shared/rlbench/reach_target/variation0/episodes/episode{k}"
-    ))
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../../shared/rlbench/reach_target/variation0/episodes/episode{k}"))
 }
 
 fn sgrv2(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_sgrv2"))
-        .args(args)
-        .output()
-        .unwrap()
+    Command::new(env!("CARGO_BIN_EXE_sgrv2")).args(args).output().unwrap()
 }
 
 #[test]
 fn inspect_json_reports_counts_and_keyframes() {
     let out = sgrv2(&["inspect", episode(1).to_str().unwrap(), "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["frames"], 64);
     assert_eq!(v["cameras"].as_array().unwrap().len(), 4);
@@ -47,10 +39,7 @@ fn inspect_text_and_errors() {
     let out = sgrv2(&["inspect", "/nonexistent/episode"]);
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(
-        err.starts_with("error: /nonexistent/episode: cannot read"),
-        "{err}"
-    );
+    assert!(err.starts_with("error: /nonexistent/episode: cannot read"), "{err}");
     let out = sgrv2(&["inspect", episode(0).to_str().unwrap(), "--frame", "70"]);
     assert!(
         String::from_utf8(out.stderr)
@@ -61,18 +50,8 @@ fn inspect_text_and_errors() {
 
 #[test]
 fn bench_preprocess_prints_a_table() {
-    let out = sgrv2(&[
-        "bench",
-        "preprocess",
-        episode(0).to_str().unwrap(),
-        "--repeats",
-        "1",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = sgrv2(&["bench", "preprocess", episode(0).to_str().unwrap(), "--repeats", "1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("FPS 42770 -> 4800, ours"), "{text}");
     assert!(text.contains("same indices, same order as ours"), "{text}");
@@ -93,19 +72,14 @@ fn forward_reproduces_the_parity_fixtures() {
     use sgrv2::tensor_file::TensorFile;
     let parity =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/parity");
-    for (column, (file, preset)) in [
-        ("sgrv2_s_nosem", "s"),
-        ("sgrv2_b_nosem", "b"),
-        ("sgrv2_b_semfeat", "b"),
-    ]
-    .iter()
-    .enumerate()
+    for (column, (file, preset)) in
+        [("sgrv2_s_nosem", "s"), ("sgrv2_b_nosem", "b"), ("sgrv2_b_semfeat", "b")]
+            .iter()
+            .enumerate()
     {
         let fixture = parity.join(format!("{file}.safetensors"));
-        let output = std::env::temp_dir().join(format!(
-            "sgrv2-forward-{file}-{}.safetensors",
-            std::process::id()
-        ));
+        let output = std::env::temp_dir()
+            .join(format!("sgrv2-forward-{file}-{}.safetensors", std::process::id()));
         let f = fixture.to_str().unwrap();
         let out = sgrv2(&[
             "forward",
@@ -118,38 +92,20 @@ fn forward_reproduces_the_parity_fixtures() {
             "--output",
             output.to_str().unwrap(),
         ]);
-        assert!(
-            out.status.success(),
-            "{file}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
         let ours_bytes = std::fs::read(&output).unwrap();
         let theirs_bytes = std::fs::read(&fixture).unwrap();
         let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
         let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
         let mut checked = 0;
         for name in ours.names() {
-            let (_, tol) = TOLERANCES
-                .iter()
-                .find(|(p, _)| name.starts_with(p))
-                .unwrap();
+            let (_, tol) = TOLERANCES.iter().find(|(p, _)| name.starts_with(p)).unwrap();
             let a = ours.floats(&name, &[]).unwrap().unwrap();
-            let b = theirs
-                .floats(&format!("output.{name}"), &[])
-                .unwrap()
-                .unwrap();
+            let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
             assert_eq!(a.shape, b.shape, "{file} {name}");
-            let diff = a
-                .values
-                .iter()
-                .zip(&b.values)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f32::max);
-            assert!(
-                diff <= tol[column],
-                "{file} {name}: {diff:e} > {:e}",
-                tol[column]
-            );
+            let diff =
+                a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+            assert!(diff <= tol[column], "{file} {name}: {diff:e} > {:e}", tol[column]);
             checked += 1;
         }
         assert_eq!(checked, 9, "{file}");
@@ -163,6 +119,7 @@ fn predict_runs_a_model_folder_on_a_real_episode() {
     use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
     let dir = std::env::temp_dir().join(format!("sgrv2-cli-model-{}", std::process::id()));
     Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &Device::flex())
+        .unwrap()
         .save_dir(&dir)
         .unwrap();
     let out = sgrv2(&[
@@ -172,11 +129,7 @@ fn predict_runs_a_model_folder_on_a_real_episode() {
         episode(0).to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 1024);
     assert_eq!(v["next_keyframe"]["keyframe"], 69);
@@ -190,20 +143,9 @@ fn predict_runs_a_model_folder_on_a_real_episode() {
         "69",
     ]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(
-        text.contains("keyframe step 1") && text.contains("timings"),
-        "{text}"
-    );
-    let out = sgrv2(&[
-        "predict",
-        "--model",
-        "/nonexistent",
-        episode(0).to_str().unwrap(),
-    ]);
+    assert!(text.contains("keyframe step 1") && text.contains("timings"), "{text}");
+    let out = sgrv2(&["predict", "--model", "/nonexistent", episode(0).to_str().unwrap()]);
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(
-        err.starts_with("error: /nonexistent/config.json: "),
-        "{err}"
-    );
+    assert!(err.starts_with("error: /nonexistent/config.json: "), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

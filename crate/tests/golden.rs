@@ -14,10 +14,7 @@ use sgrv2::model::{NetworkInput, SgrV2Config};
 use sgrv2::tensor_file::{Array, TensorFile, output_arrays, write_floats};
 use sgrv2::weights::{load_weights, save_weights};
 
-const GOLDEN: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/tests/golden/tiny_forward.safetensors"
-);
+const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/tiny_forward.safetensors");
 
 /// A synthetic table-top in normalized units: a table plane, two boxes and a sphere, in random order,
 /// with random colours.
@@ -28,11 +25,7 @@ fn synthetic_scene(n: usize) -> (Vec<f32>, Vec<f32>) {
         let (u, v): (f32, f32) = (rng.random(), rng.random());
         let p = match i % 4 {
             0 | 1 => [u * 1.6 - 0.8, v * 1.6 - 0.8, -0.7],
-            2 => [
-                0.2 + 0.2 * u,
-                -0.3 + 0.2 * v,
-                -0.7 + 0.3 * rng.random::<f32>(),
-            ],
+            2 => [0.2 + 0.2 * u, -0.3 + 0.2 * v, -0.7 + 0.3 * rng.random::<f32>()],
             _ => {
                 let (theta, phi) = (u * std::f32::consts::TAU, v * std::f32::consts::PI);
                 [
@@ -44,9 +37,7 @@ fn synthetic_scene(n: usize) -> (Vec<f32>, Vec<f32>) {
         };
         xyz.extend(p);
     }
-    let rgb = (0..3 * n)
-        .map(|_| rng.random::<f32>() * 2.0 - 1.0)
-        .collect();
+    let rgb = (0..3 * n).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
     (xyz, rgb)
 }
 
@@ -67,27 +58,9 @@ fn native_forward_equals_the_golden_file() {
             .map(|(n, a)| (format!("output.{n}"), a))
             .collect();
         let n = config.num_points;
-        arrays.push((
-            "input.xyz".into(),
-            Array {
-                shape: vec![1, n, 3],
-                values: xyz,
-            },
-        ));
-        arrays.push((
-            "input.rgb".into(),
-            Array {
-                shape: vec![1, n, 3],
-                values: rgb,
-            },
-        ));
-        arrays.push((
-            "input.proprio".into(),
-            Array {
-                shape: vec![1, 4],
-                values: proprio,
-            },
-        ));
+        arrays.push(("input.xyz".into(), Array { shape: vec![1, n, 3], values: xyz }));
+        arrays.push(("input.rgb".into(), Array { shape: vec![1, n, 3], values: rgb }));
+        arrays.push(("input.proprio".into(), Array { shape: vec![1, 4], values: proprio }));
         let weights = save_weights(&model).unwrap();
         let weights = TensorFile::parse(&weights, "weights").unwrap();
         for name in weights.names() {
@@ -112,12 +85,8 @@ fn native_forward_equals_the_golden_file() {
     .unwrap();
     for (name, ours) in output_arrays(&model.forward(&input)).unwrap() {
         let want = get(&format!("output.{name}"));
-        let diff = ours
-            .values
-            .iter()
-            .zip(&want.values)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f32::max);
+        let diff =
+            ours.values.iter().zip(&want.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
         assert!(diff <= 1e-6, "{name}: {diff:e}");
     }
 }

@@ -38,12 +38,8 @@ fn tiny_forward_matches_the_native_output() {
     for (name, ours) in outputs {
         let want = get(&format!("output.{name}"));
         assert_eq!(ours.shape, want.shape, "{name}");
-        let diff = ours
-            .values
-            .iter()
-            .zip(&want.values)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f32::max);
+        let diff =
+            ours.values.iter().zip(&want.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
         assert!(diff <= 1e-4, "{name}: {diff:e}");
     }
 }

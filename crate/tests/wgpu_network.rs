@@ -32,12 +32,8 @@ fn tiny_forward_on_wgpu_matches_the_cpu_output() {
     .unwrap();
     for (name, ours) in output_arrays(&model.forward(&input)).unwrap() {
         let want = get(&format!("output.{name}"));
-        let diff = ours
-            .values
-            .iter()
-            .zip(&want.values)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f32::max);
+        let diff =
+            ours.values.iter().zip(&want.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
         assert!(diff <= 1e-4, "{name}: {diff:e}");
     }
 }

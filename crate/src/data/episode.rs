@@ -108,24 +108,11 @@ impl KeyframeAction {
         let [x, y, z] = self.position;
         let [qx, qy, qz, qw] = self.rotation.0;
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
-        [
-            x,
-            y,
-            z,
-            qx,
-            qy,
-            qz,
-            qw,
-            flag(self.gripper_open),
-            flag(self.ignore_collisions),
-        ]
+        [x, y, z, qx, qy, qz, qw, flag(self.gripper_open), flag(self.ignore_collisions)]
     }
 
     /// The gripper pose of the keyframe.
     pub fn pose(&self) -> Pose {
-        Pose {
-            position: self.position,
-            rotation: self.rotation,
-        }
+        Pose { position: self.position, rotation: self.rotation }
     }
 }

@@ -15,10 +15,7 @@ pub struct FileMap {
 impl FileMap {
     /// An empty map; `origin` names where the files come from, for error messages.
     pub fn new(origin: impl Into<String>) -> Self {
-        Self {
-            origin: origin.into(),
-            files: BTreeMap::new(),
-        }
+        Self { origin: origin.into(), files: BTreeMap::new() }
     }
 
     /// Adds a file; `path` may use `\` or `/` and may start with `./` or `/`.
@@ -33,18 +30,13 @@ impl FileMap {
 
     /// The bytes of a file, or an error naming it.
     pub fn require(&self, path: &str) -> Result<&[u8], DataError> {
-        self.get(path).ok_or_else(|| DataError::MissingFile {
-            file: self.display(path),
-        })
+        self.get(path).ok_or_else(|| DataError::MissingFile { file: self.display(path) })
     }
 
     /// Whether any file lies under the folder `dir`.
     pub fn has_dir(&self, dir: &str) -> bool {
         let prefix = format!("{}/", normalize(dir));
-        self.files
-            .range(prefix.clone()..)
-            .next()
-            .is_some_and(|(k, _)| k.starts_with(&prefix))
+        self.files.range(prefix.clone()..).next().is_some_and(|(k, _)| k.starts_with(&prefix))
     }
 
     /// All paths, sorted.
@@ -72,7 +64,8 @@ impl FileMap {
         }
     }
 
-    /// Reads every file under `dir` (recursively) into a map whose origin is `dir`.
+    /// Reads every file under `dir` (recursively) into a map whose origin is `dir`. Symbolic links to
+    /// files are read; links to folders are not followed (no cycles).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn from_dir(dir: &std::path::Path) -> Result<Self, DataError> {
         let mut map = Self::new(dir.display().to_string());
@@ -83,9 +76,13 @@ impl FileMap {
         };
         while let Some(folder) = pending.pop() {
             for entry in std::fs::read_dir(&folder).map_err(|e| io(&folder, e))? {
-                let path = entry.map_err(|e| io(&folder, e))?.path();
-                if path.is_dir() {
+                let entry = entry.map_err(|e| io(&folder, e))?;
+                let path = entry.path();
+                let kind = entry.file_type().map_err(|e| io(&path, e))?;
+                if kind.is_dir() {
                     pending.push(path);
+                } else if kind.is_symlink() && path.is_dir() {
+                    continue;
                 } else if let Ok(relative) = path.strip_prefix(dir) {
                     let bytes = std::fs::read(&path).map_err(|e| io(&path, e))?;
                     map.insert(&relative.to_string_lossy(), bytes);

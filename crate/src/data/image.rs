@@ -37,10 +37,8 @@ fn decode(
     file: &str,
     transformations: Transformations,
 ) -> Result<Decoded, DataError> {
-    let png_error = |e: png::DecodingError| DataError::Png {
-        file: file.into(),
-        reason: e.to_string(),
-    };
+    let png_error =
+        |e: png::DecodingError| DataError::Png { file: file.into(), reason: e.to_string() };
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(transformations);
     let header = decoder.read_header_info().map_err(png_error)?;
@@ -54,10 +52,9 @@ fn decode(
         });
     }
     let mut reader = decoder.read_info().map_err(png_error)?;
-    let size = reader.output_buffer_size().ok_or_else(|| DataError::Png {
-        file: file.into(),
-        reason: "image too large".into(),
-    })?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| DataError::Png { file: file.into(), reason: "image too large".into() })?;
     let mut data = vec![0; size];
     let info = reader.next_frame(&mut data).map_err(png_error)?;
     data.truncate(info.buffer_size());
@@ -98,28 +95,16 @@ pub fn decode_rgb_png(
     file: &str,
     expected: Option<(u32, u32)>,
 ) -> Result<RgbImage, DataError> {
-    let d = decode(
-        bytes,
-        file,
-        Transformations::EXPAND | Transformations::STRIP_16,
-    )?;
+    let d = decode(bytes, file, Transformations::EXPAND | Transformations::STRIP_16)?;
     check_size(&d, file, expected)?;
     let data = match d.color {
         ColorType::Rgb => d.data,
-        ColorType::Rgba => d
-            .data
-            .chunks_exact(4)
-            .flat_map(|p| [p[0], p[1], p[2]])
-            .collect(),
+        ColorType::Rgba => d.data.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
         ColorType::Grayscale => d.data.iter().flat_map(|&g| [g, g, g]).collect(),
         ColorType::GrayscaleAlpha => d.data.chunks_exact(2).flat_map(|p| [p[0]; 3]).collect(),
         ColorType::Indexed => return Err(format_error(&d, file, "RGB, RGBA or grey")),
     };
-    Ok(RgbImage {
-        width: d.width,
-        height: d.height,
-        data,
-    })
+    Ok(RgbImage { width: d.width, height: d.height, data })
 }
 
 /// Decodes a depth PNG to metres, optionally requiring a size `(width, height)`.
@@ -160,14 +145,7 @@ pub fn decode_depth_png(
                 .collect()
         }
     };
-    finite(
-        DepthImage {
-            width: d.width,
-            height: d.height,
-            metres,
-        },
-        file,
-    )
+    finite(DepthImage { width: d.width, height: d.height, metres }, file)
 }
 
 /// Checks that every depth is finite, naming the first pixel that is not.
@@ -207,10 +185,7 @@ pub(crate) mod tests {
         let d = decode_depth_png(
             &png,
             "d.png",
-            DepthEncoding::Rlbench24 {
-                near: 0.01,
-                far: 4.5,
-            },
+            DepthEncoding::Rlbench24 { near: 0.01, far: 4.5 },
             Some((3, 1)),
         )
         .unwrap();
@@ -223,26 +198,10 @@ pub(crate) mod tests {
     #[test]
     fn non_finite_near_is_an_error_naming_the_pixel() {
         let png = encode_rgb(2, 1, &[0, 0, 0, 1, 2, 3]);
-        let enc = DepthEncoding::Rlbench24 {
-            near: f64::NAN,
-            far: 3.0,
-        };
+        let enc = DepthEncoding::Rlbench24 { near: f64::NAN, far: 3.0 };
         let err = decode_depth_png(&png, "x/front_depth/3.png", enc, None).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                DataError::NonFiniteDepth {
-                    column: 0,
-                    row: 0,
-                    ..
-                }
-            ),
-            "{err}"
-        );
-        assert!(
-            err.to_string()
-                .starts_with("x/front_depth/3.png: depth at pixel")
-        );
+        assert!(matches!(err, DataError::NonFiniteDepth { column: 0, row: 0, .. }), "{err}");
+        assert!(err.to_string().starts_with("x/front_depth/3.png: depth at pixel"));
     }
 
     #[test]

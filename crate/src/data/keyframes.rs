@@ -17,11 +17,8 @@ const STOP_BUFFER: i32 = 4;
 /// The keyframes of an episode.
 pub fn discover_keyframes(episode: &Episode) -> Vec<usize> {
     let open: Vec<f64> = episode.frames.iter().map(|f| f.gripper_open).collect();
-    let velocities: Vec<&[f64]> = episode
-        .frames
-        .iter()
-        .map(|f| f.joint_velocities.as_slice())
-        .collect();
+    let velocities: Vec<&[f64]> =
+        episode.frames.iter().map(|f| f.joint_velocities.as_slice()).collect();
     keyframes_from_signals(&open, &velocities)
 }
 
@@ -41,15 +38,9 @@ pub fn keyframes_from_signals(gripper_open: &[f64], joint_velocities: &[&[f64]])
             && gripper_open[i] == gripper_open[i + 1]
             && gripper_open[i] == back(i, 1)
             && back(i, 2) == back(i, 1);
-        let small_delta = joint_velocities[i]
-            .iter()
-            .all(|v| v.abs() <= STOPPING_DELTA);
+        let small_delta = joint_velocities[i].iter().all(|v| v.abs() <= STOPPING_DELTA);
         let stopped = stopped_buffer <= 0 && small_delta && !next_is_not_final && gripper_unchanged;
-        stopped_buffer = if stopped {
-            STOP_BUFFER
-        } else {
-            stopped_buffer - 1
-        };
+        stopped_buffer = if stopped { STOP_BUFFER } else { stopped_buffer - 1 };
         let last = i + 1 == n;
         if i != 0 && (gripper_open[i] != previous_open || last || stopped) {
             keyframes.push(i);
@@ -67,10 +58,7 @@ mod tests {
     use super::*;
 
     fn run(open: &[f64], moving: &[bool]) -> Vec<usize> {
-        let v: Vec<Vec<f64>> = moving
-            .iter()
-            .map(|&m| vec![if m { 0.5 } else { 0.0 }; 7])
-            .collect();
+        let v: Vec<Vec<f64>> = moving.iter().map(|&m| vec![if m { 0.5 } else { 0.0 }; 7]).collect();
         let refs: Vec<&[f64]> = v.iter().map(Vec::as_slice).collect();
         keyframes_from_signals(open, &refs)
     }

@@ -47,13 +47,9 @@ pub struct LowDimObservation {
 
 /// Parses a `low_dim_obs.pkl`; `file` names it in errors.
 pub fn parse_low_dim(bytes: &[u8], file: &str) -> Result<Vec<LowDimObservation>, DataError> {
-    let options = DeOptions::new()
-        .keep_restore_state()
-        .replace_unresolved_globals();
-    let value = serde_pickle::value_from_slice(bytes, options).map_err(|e| DataError::Pickle {
-        file: file.into(),
-        reason: e.to_string(),
-    })?;
+    let options = DeOptions::new().keep_restore_state().replace_unresolved_globals();
+    let value = serde_pickle::value_from_slice(bytes, options)
+        .map_err(|e| DataError::Pickle { file: file.into(), reason: e.to_string() })?;
     let observations = match &value {
         Value::Dict(_) => match get(&value, "_observations") {
             Some(Value::List(list)) => list,
@@ -82,13 +78,7 @@ pub fn parse_low_dim(bytes: &[u8], file: &str) -> Result<Vec<LowDimObservation>,
         .iter()
         .enumerate()
         .map(|(i, obs)| {
-            parse_observation(
-                obs,
-                &Context {
-                    file,
-                    prefix: format!("_observations[{i}]"),
-                },
-            )
+            parse_observation(obs, &Context { file, prefix: format!("_observations[{i}]") })
         })
         .collect()
 }
@@ -96,18 +86,11 @@ pub fn parse_low_dim(bytes: &[u8], file: &str) -> Result<Vec<LowDimObservation>,
 /// Parses `variation_number.pkl` (a pickled integer).
 pub fn parse_variation_number(bytes: &[u8], file: &str) -> Result<u32, DataError> {
     let options = DeOptions::new().replace_unresolved_globals();
-    let value = serde_pickle::value_from_slice(bytes, options).map_err(|e| DataError::Pickle {
-        file: file.into(),
-        reason: e.to_string(),
-    })?;
+    let value = serde_pickle::value_from_slice(bytes, options)
+        .map_err(|e| DataError::Pickle { file: file.into(), reason: e.to_string() })?;
     match value {
         Value::I64(v) if (0..=i64::from(u32::MAX)).contains(&v) => Ok(v as u32),
-        other => Err(field_error(
-            file,
-            "variation_number",
-            "a non-negative integer",
-            &other,
-        )),
+        other => Err(field_error(file, "variation_number", "a non-negative integer", &other)),
     }
 }
 
@@ -154,9 +137,7 @@ impl Context<'_> {
         if v.len() != R * C {
             return Err(self.error(field, format!("has {} values, expected {R} x {C}", v.len())));
         }
-        Ok(std::array::from_fn(|r| {
-            std::array::from_fn(|c| v[r * C + c])
-        }))
+        Ok(std::array::from_fn(|r| std::array::from_fn(|c| v[r * C + c])))
     }
 
     fn scalar(&self, obj: &Value, field: &str) -> Result<f64, DataError> {
@@ -177,10 +158,7 @@ impl Context<'_> {
 
 fn parse_observation(obs: &Value, cx: &Context) -> Result<LowDimObservation, DataError> {
     if !matches!(obs, Value::Dict(_)) {
-        return Err(cx.error(
-            "",
-            format!("expected an Observation, found {}", describe(obs)),
-        ));
+        return Err(cx.error("", format!("expected an Observation, found {}", describe(obs))));
     }
     let misc = cx.required(obs, "misc")?;
     let Value::Dict(entries) = misc else {
@@ -195,10 +173,7 @@ fn parse_observation(obs: &Value, cx: &Context) -> Result<LowDimObservation, Dat
             continue;
         };
         let field = |suffix: &str| format!("{name}_camera_{suffix}");
-        let mcx = Context {
-            file: cx.file,
-            prefix: format!("{}.misc", cx.prefix),
-        };
+        let mcx = Context { file: cx.file, prefix: format!("{}.misc", cx.prefix) };
         let near = mcx.finite(&field("near"), mcx.scalar(misc, &field("near"))?)?;
         let far = mcx.finite(&field("far"), mcx.scalar(misc, &field("far"))?)?;
         if far <= near {
@@ -211,19 +186,8 @@ fn parse_observation(obs: &Value, cx: &Context) -> Result<LowDimObservation, Dat
             far,
         };
         for (what, values) in [
-            (
-                "extrinsics",
-                camera
-                    .extrinsics
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .collect::<Vec<_>>(),
-            ),
-            (
-                "intrinsics",
-                camera.intrinsics.iter().flatten().copied().collect(),
-            ),
+            ("extrinsics", camera.extrinsics.iter().flatten().copied().collect::<Vec<_>>()),
+            ("intrinsics", camera.intrinsics.iter().flatten().copied().collect()),
         ] {
             if let Some(bad) = values.iter().find(|v| !v.is_finite()) {
                 return Err(mcx.error(&field(what), format!("holds {bad}, not a finite number")));
@@ -298,11 +262,7 @@ fn numbers(v: &Value) -> Result<Vec<f64>, String> {
         Value::Tuple(t) if t.len() == 5 && matches!(t[1], Value::Tuple(_) | Value::List(_)) => {
             let shape = numbers(&t[1])?;
             let count = shape.iter().try_fold(1usize, |n, &d| {
-                if d >= 0.0 && d.fract() == 0.0 {
-                    n.checked_mul(d as usize)
-                } else {
-                    None
-                }
+                if d >= 0.0 && d.fract() == 0.0 { n.checked_mul(d as usize) } else { None }
             });
             let count = count.ok_or_else(|| format!("has an invalid numpy shape {shape:?}"))?;
             if matches!(t[3], Value::Bool(true)) && shape.len() > 1 {
@@ -313,10 +273,7 @@ fn numbers(v: &Value) -> Result<Vec<f64>, String> {
                 Value::List(items) if items.len() == count => {
                     items.iter().map(scalar_number).collect()
                 }
-                other => Err(format!(
-                    "has numpy data {}, expected raw bytes",
-                    describe(other)
-                )),
+                other => Err(format!("has numpy data {}, expected raw bytes", describe(other))),
             }
         }
         // numpy scalar: (dtype, raw bytes).
@@ -377,7 +334,7 @@ fn decode_raw(raw: &[u8], count: usize, dtype_value: &Value) -> Result<Vec<f64>,
     if count == 0 {
         return Ok(Vec::new());
     }
-    if !raw.len().is_multiple_of(count) {
+    if raw.len() < count || !raw.len().is_multiple_of(count) {
         return Err(format!("has {} data bytes for {count} elements", raw.len()));
     }
     let size = raw.len() / count;
@@ -385,7 +342,7 @@ fn decode_raw(raw: &[u8], count: usize, dtype_value: &Value) -> Result<Vec<f64>,
     // NOTE: when only the dtype's state survives, the kind is unknown; RLBench's arrays are floats
     // (8 or 4 bytes) or bools (1 byte), so the size decides.
     let kind = match (kind, size) {
-        (Kind::Unknown, 8 | 4 | 2) => Kind::Float,
+        (Kind::Unknown, 8 | 4) => Kind::Float,
         (Kind::Unknown, 1) => Kind::Bool,
         (k, _) => k,
     };
@@ -441,35 +398,27 @@ mod tests {
         );
         // A pickled list of one observation without a gripper pose.
         let obs = Value::Dict(BTreeMap::from([
-            (
-                HashableValue::String("misc".into()),
-                Value::Dict(BTreeMap::new()),
-            ),
-            (
-                HashableValue::String("gripper_open".into()),
-                Value::String("yes".into()),
-            ),
+            (HashableValue::String("misc".into()), Value::Dict(BTreeMap::new())),
+            (HashableValue::String("gripper_open".into()), Value::String("yes".into())),
         ]));
         let bytes =
             serde_pickle::value_to_vec(&Value::List(vec![obs]), Default::default()).unwrap();
         let err = parse_low_dim(&bytes, "f.pkl").unwrap_err();
-        assert_eq!(
-            err.to_string(),
-            "f.pkl: field `_observations[0].gripper_pose`: missing"
-        );
+        assert_eq!(err.to_string(), "f.pkl: field `_observations[0].gripper_pose`: missing");
     }
 
     #[test]
     fn numpy_raw_data_by_dtype() {
-        let raw: Vec<u8> = [1.5f64, -2.0]
-            .iter()
-            .flat_map(|x| x.to_le_bytes())
-            .collect();
+        let raw: Vec<u8> = [1.5f64, -2.0].iter().flat_map(|x| x.to_le_bytes()).collect();
         let state = Value::Tuple(vec![Value::I64(3), Value::String("<".into())]);
         assert_eq!(decode_raw(&raw, 2, &state).unwrap(), vec![1.5, -2.0]);
         let named = Value::Tuple(vec![Value::String("f4".into())]);
         let raw: Vec<u8> = [0.25f32].iter().flat_map(|x| x.to_le_bytes()).collect();
         assert_eq!(decode_raw(&raw, 1, &named).unwrap(), vec![0.25]);
         assert!(decode_raw(&[0; 7], 2, &state).is_err());
+        // An empty payload for a non-empty shape, and a numpy scalar without bytes.
+        assert!(decode_raw(&[], 3, &state).is_err());
+        let scalar = Value::Tuple(vec![named.clone(), Value::Bytes(Vec::new())]);
+        assert!(numbers(&scalar).is_err());
     }
 }

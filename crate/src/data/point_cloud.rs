@@ -55,20 +55,19 @@ impl PointCloud {
 impl Observation {
     /// The points of the cameras `cameras` (indices into `self.cameras`, in that order) inside `bounds`.
     /// Unprojection and cropping are done in f64, as RLBench's numpy pipeline does; positions are
-    /// stored in f32.
+    /// stored in f32. Pixels beyond the shorter of a view's depth and colour images are skipped.
     pub fn camera_points(&self, cameras: &[usize], bounds: &SceneBounds) -> PointCloud {
         let mut cloud = PointCloud::default();
         for &c in cameras {
             let Some(view) = self.cameras.get(c) else {
                 continue;
             };
-            let width = view.camera.width as usize;
-            for (i, &z) in view.depth.metres.iter().enumerate() {
-                let (v, u) = (i / width, i % width);
-                let p = view.camera.pixel_to_world(u as f64, v as f64, f64::from(z));
+            let world = view.camera.unproject_depth(&view.depth.metres);
+            for (i, (p, colour)) in world.into_iter().zip(view.rgb.data.chunks_exact(3)).enumerate()
+            {
                 if bounds.contains(p) {
                     cloud.xyz.push(p.map(|x| x as f32));
-                    cloud.rgb.push(view.rgb.pixel(i));
+                    cloud.rgb.push([colour[0], colour[1], colour[2]]);
                     cloud.pixel.push((c as u8, i as u32));
                 }
             }

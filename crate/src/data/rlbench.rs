@@ -61,20 +61,11 @@ fn locate(files: &FileMap, root: String) -> EpisodeLocation {
             task = Some(parts[n - 4].to_string());
         }
     }
-    EpisodeLocation {
-        root,
-        task,
-        variation,
-        index,
-    }
+    EpisodeLocation { root, task, variation, index }
 }
 
 fn join(root: &str, path: &str) -> String {
-    if root.is_empty() {
-        path.to_string()
-    } else {
-        format!("{root}/{path}")
-    }
+    if root.is_empty() { path.to_string() } else { format!("{root}/{path}") }
 }
 
 /// Reads one episode: the pickle, then every camera image of every frame.
@@ -84,10 +75,7 @@ pub fn import_episode(files: &FileMap, at: &EpisodeLocation) -> Result<Episode, 
     let mut variation = at.variation;
     let variation_path = join(&at.root, "variation_number.pkl");
     if let Some(bytes) = files.get(&variation_path) {
-        variation = Some(parse_variation_number(
-            bytes,
-            &files.display(&variation_path),
-        )?);
+        variation = Some(parse_variation_number(bytes, &files.display(&variation_path))?);
     }
     for camera in RLBENCH_CAMERAS {
         for kind in ["rgb", "depth"] {
@@ -96,9 +84,7 @@ pub fn import_episode(files: &FileMap, at: &EpisodeLocation) -> Result<Episode, 
                 return Err(DataError::MissingCamera {
                     episode: files.display(&at.root),
                     folder,
-                    needed: RLBENCH_CAMERAS
-                        .map(|c| format!("{c}_rgb, {c}_depth"))
-                        .join(", "),
+                    needed: RLBENCH_CAMERAS.map(|c| format!("{c}_rgb, {c}_depth")).join(", "),
                 });
             }
         }
@@ -120,13 +106,7 @@ pub fn import_episode(files: &FileMap, at: &EpisodeLocation) -> Result<Episode, 
             read_frame(files, at, obs, t, low_dim.len(), &mut sizes, label)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(Episode {
-        name,
-        task: at.task.clone(),
-        variation,
-        frames,
-        warnings,
-    })
+    Ok(Episode { name, task: at.task.clone(), variation, frames, warnings })
 }
 
 fn read_frame(
@@ -151,21 +131,14 @@ fn read_frame(
             let shown = files.display(&path);
             match files.get(&path) {
                 Some(bytes) => Ok((shown, bytes)),
-                None => Err(DataError::MissingFrame {
-                    file: shown,
-                    frames,
-                    last: frames - 1,
-                }),
+                None => Err(DataError::MissingFrame { file: shown, frames, last: frames - 1 }),
             }
         };
         let (rgb_file, rgb_bytes) = image("rgb")?;
         let rgb = decode_rgb_png(rgb_bytes, &rgb_file, sizes[c])?;
         sizes[c] = Some((rgb.width, rgb.height));
         let (depth_file, depth_bytes) = image("depth")?;
-        let encoding = DepthEncoding::Rlbench24 {
-            near: calibration.near,
-            far: calibration.far,
-        };
+        let encoding = DepthEncoding::Rlbench24 { near: calibration.near, far: calibration.far };
         let depth = decode_depth_png(depth_bytes, &depth_file, encoding, sizes[c])?;
         cameras.push(CameraView {
             name: name.to_string(),
@@ -198,13 +171,10 @@ fn read_frame(
 #[cfg(not(target_arch = "wasm32"))]
 pub fn import_episode_dir(dir: &std::path::Path) -> Result<Episode, DataError> {
     let files = FileMap::from_dir(dir)?;
-    let at = find_episodes(&files)
-        .into_iter()
-        .next()
-        .ok_or_else(|| DataError::NoEpisode {
-            root: dir.display().to_string(),
-            searched: "the folder and every folder below it".into(),
-        })?;
+    let at = find_episodes(&files).into_iter().next().ok_or_else(|| DataError::NoEpisode {
+        root: dir.display().to_string(),
+        searched: "the folder and every folder below it".into(),
+    })?;
     import_episode(&files, &at)
 }
 
@@ -215,14 +185,8 @@ mod tests {
     #[test]
     fn layouts_are_recognized() {
         let mut files = FileMap::new("/data");
-        files.insert(
-            "reach_target/variation3/episodes/episode12/low_dim_obs.pkl",
-            vec![],
-        );
-        files.insert(
-            "push_button/all_variations/episodes/episode0/low_dim_obs.pkl",
-            vec![],
-        );
+        files.insert("reach_target/variation3/episodes/episode12/low_dim_obs.pkl", vec![]);
+        files.insert("push_button/all_variations/episodes/episode0/low_dim_obs.pkl", vec![]);
         let found = find_episodes(&files);
         assert_eq!(found.len(), 2);
         assert_eq!(found[0].task.as_deref(), Some("push_button"));

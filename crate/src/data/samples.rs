@@ -33,15 +33,15 @@ pub struct TrainingSample {
 /// `[gripper_open, finger_left, finger_right, time]`, fingers clipped to `[0, 0.04]`,
 /// `time = (1 - step / (25 - 1)) * 2 - 1`.
 pub fn proprioception(obs: &Observation, step: usize) -> [f32; 4] {
-    let [l, r] = obs
-        .gripper_joint_positions
-        .map(|j| j.clamp(0.0, FINGER_JOINT_MAX));
+    let [l, r] = obs.gripper_joint_positions.map(|j| j.clamp(0.0, FINGER_JOINT_MAX));
     let time = (1.0 - step as f64 / (EPISODE_LENGTH - 1) as f64) * 2.0 - 1.0;
     [obs.gripper_open as f32, l as f32, r as f32, time as f32]
 }
 
 /// The action of keyframe `keyframe`: its gripper pose (quaternion canonical, `w >= 0`) and open state,
 /// with the collision flag of the frame before it (`max(0, keyframe - 1)`), as the authors take it.
+///
+/// `keyframe` must be a frame of the episode (as [`super::discover_keyframes`] gives them).
 pub fn keyframe_action(episode: &Episode, keyframe: usize) -> KeyframeAction {
     let target = &episode.frames[keyframe];
     let before = &episode.frames[keyframe.saturating_sub(1)];
@@ -56,19 +56,25 @@ pub fn keyframe_action(episode: &Episode, keyframe: usize) -> KeyframeAction {
 }
 
 /// The samples of an episode with its keyframes: from frame 0, and with `demo_augmentation_every =
-/// Some(n)` also from every `n`-th frame, each start chained through all its remaining keyframes.
+/// Some(n)` (n >= 1) also from every `n`-th frame, each start chained through all its remaining
+/// keyframes. Keyframes are taken sorted and without repeats; any past the episode's end are ignored.
 pub fn training_samples(
     episode: &Episode,
     keyframes: &[usize],
     demo_augmentation_every: Option<usize>,
 ) -> Vec<TrainingSample> {
+    let mut keyframes: Vec<usize> =
+        keyframes.iter().copied().filter(|&k| k < episode.frames.len()).collect();
+    keyframes.sort_unstable();
+    keyframes.dedup();
+    let demo_augmentation_every = demo_augmentation_every.filter(|&n| n > 0);
     let mut samples = Vec::new();
     let mut next = 0;
     let last_start = episode.frames.len().saturating_sub(1);
     for start in 0..last_start {
         match demo_augmentation_every {
             None if start > 0 => break,
-            Some(n) if n == 0 || start % n != 0 => continue,
+            Some(n) if start % n != 0 => continue,
             _ => {}
         }
         while next < keyframes.len() && start >= keyframes[next] {
@@ -144,26 +150,13 @@ mod tests {
         let e = episode(30);
         let keyframes = [12, 29];
         let plain = training_samples(&e, &keyframes, None);
-        let pairs: Vec<_> = plain
-            .iter()
-            .map(|s| (s.frame, s.step, s.keyframe))
-            .collect();
+        let pairs: Vec<_> = plain.iter().map(|s| (s.frame, s.step, s.keyframe)).collect();
         assert_eq!(pairs, vec![(0, 0, 12), (12, 1, 29)]);
         let augmented = training_samples(&e, &keyframes, Some(DEMO_AUGMENTATION_EVERY));
-        let pairs: Vec<_> = augmented
-            .iter()
-            .map(|s| (s.frame, s.step, s.keyframe))
-            .collect();
-        assert_eq!(
-            pairs,
-            vec![
-                (0, 0, 12),
-                (12, 1, 29),
-                (10, 0, 12),
-                (12, 1, 29),
-                (20, 0, 29)
-            ]
-        );
+        let pairs: Vec<_> = augmented.iter().map(|s| (s.frame, s.step, s.keyframe)).collect();
+        assert_eq!(pairs, vec![(0, 0, 12), (12, 1, 29), (10, 0, 12), (12, 1, 29), (20, 0, 29)]);
         assert_eq!(augmented[4].proprio[3], 1.0);
+        // Unsorted, repeated and out-of-range keyframes; a zero augmentation period.
+        assert_eq!(training_samples(&e, &[29, 12, 12, 99], Some(0)), plain);
     }
 }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 /// How many points are sampled, and how.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PointSampling {
-    /// Points after the FPS stage (authors: 4800).
+    /// Points after the FPS stage (authors: 4800); taken as at least `points`.
     pub fps_points: usize,
     /// Points the network sees (authors: 4096).
     pub points: usize,
@@ -21,22 +21,14 @@ pub struct PointSampling {
 
 impl Default for PointSampling {
     fn default() -> Self {
-        Self {
-            fps_points: 4800,
-            points: 4096,
-            seed: Some(0),
-        }
+        Self { fps_points: 4800, points: 4096, seed: Some(0) }
     }
 }
 
 impl PointSampling {
     /// The deterministic mode: plain FPS to `points`.
     pub fn deterministic(points: usize) -> Self {
-        Self {
-            fps_points: points,
-            points,
-            seed: None,
-        }
+        Self { fps_points: points, points, seed: None }
     }
 
     /// Indices into `xyz` of the sampled points, exactly `self.points` of them (repeats only when the
@@ -55,22 +47,19 @@ impl PointSampling {
             }
             return farthest_point_sample(xyz, self.points);
         };
-        let kept: Vec<u32> = if n > self.fps_points {
-            farthest_point_sample(xyz, self.fps_points)
+        let fps_points = self.fps_points.max(self.points);
+        let kept: Vec<u32> = if n > fps_points {
+            farthest_point_sample(xyz, fps_points)
         } else {
             (0..n as u32).collect()
         };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        if kept.len() >= self.points {
-            index::sample(&mut rng, kept.len(), self.points)
-                .iter()
-                .map(|i| kept[i])
-                .collect()
+        // The authors draw with replacement when the cloud has no more points than the network sees.
+        if kept.len() > self.points {
+            index::sample(&mut rng, kept.len(), self.points).iter().map(|i| kept[i]).collect()
         } else {
             use rand::Rng;
-            (0..self.points)
-                .map(|_| kept[rng.random_range(0..kept.len())])
-                .collect()
+            (0..self.points).map(|_| kept[rng.random_range(0..kept.len())]).collect()
         }
     }
 }
@@ -86,11 +75,7 @@ mod tests {
     #[test]
     fn fps_then_a_seeded_distinct_subset() {
         let xyz = line(6000);
-        let s = PointSampling {
-            fps_points: 480,
-            points: 409,
-            seed: Some(3),
-        };
+        let s = PointSampling { fps_points: 480, points: 409, seed: Some(3) };
         let a = s.sample(&xyz);
         assert_eq!(a.len(), 409);
         assert_eq!(a, s.sample(&xyz), "same seed, same sample");
@@ -116,9 +101,6 @@ mod tests {
     #[test]
     fn deterministic_mode_is_plain_fps() {
         let xyz = line(5000);
-        assert_eq!(
-            PointSampling::deterministic(64).sample(&xyz),
-            farthest_point_sample(&xyz, 64)
-        );
+        assert_eq!(PointSampling::deterministic(64).sample(&xyz), farthest_point_sample(&xyz, 64));
     }
 }

@@ -60,12 +60,7 @@ mod tests {
 
     #[test]
     fn first_hits_in_index_order_padded_with_the_first() {
-        let support = [
-            [0.0, 0.0, 0.0],
-            [5.0, 0.0, 0.0],
-            [0.1, 0.0, 0.0],
-            [0.2, 0.0, 0.0],
-        ];
+        let support = [[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]];
         let centres = [[0.0, 0.0, 0.0], [9.0, 9.0, 9.0]];
         let idx = ball_query(&support, &centres, 0.15, 4);
         assert_eq!(idx, vec![0, 2, 0, 0, 0, 0, 0, 0]);
@@ -80,14 +75,9 @@ mod tests {
     #[test]
     fn equals_the_definition_on_random_clouds_with_duplicates() {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        for (n, m, radius, k) in [
-            (50, 10, 0.3, 8),
-            (1000, 250, 0.1, 32),
-            (4096, 1024, 0.2, 32),
-        ] {
-            let mut support: Vec<Point> = (0..n)
-                .map(|_| [rng.random(), rng.random(), rng.random()])
-                .collect();
+        for (n, m, radius, k) in [(50, 10, 0.3, 8), (1000, 250, 0.1, 32), (4096, 1024, 0.2, 32)] {
+            let mut support: Vec<Point> =
+                (0..n).map(|_| [rng.random(), rng.random(), rng.random()]).collect();
             let copies: Vec<Point> = support.iter().step_by(3).copied().collect();
             support.extend(copies);
             let centres: Vec<Point> = support.iter().step_by(support.len() / m).copied().collect();

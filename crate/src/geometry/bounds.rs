@@ -15,17 +15,11 @@ pub struct SceneBounds {
 impl SceneBounds {
     /// The authors' RLBench workspace `[-0.3, -0.5, 0.6] .. [0.7, 0.5, 1.6]`: 1 m per axis, so one
     /// normalized unit is 0.5 m.
-    pub const RLBENCH: Self = Self {
-        min: [-0.3, -0.5, 0.6],
-        max: [0.7, 0.5, 1.6],
-    };
+    pub const RLBENCH: Self = Self { min: [-0.3, -0.5, 0.6], max: [0.7, 0.5, 1.6] };
 
     /// Builds bounds from `[x_min, y_min, z_min, x_max, y_max, z_max]`, as the authors' configs list them.
     pub fn from_array(b: [f64; 6]) -> Self {
-        Self {
-            min: [b[0], b[1], b[2]],
-            max: [b[3], b[4], b[5]],
-        }
+        Self { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] }
     }
 
     /// Whether a point is inside, boundaries included (the authors crop with `>=` and `<=`).

@@ -35,21 +35,12 @@ pub struct PinholeIntrinsics {
 impl PinholeIntrinsics {
     /// Reads a 3 x 3 matrix `[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]` (row-major).
     pub fn from_matrix(k: &[[f64; 3]; 3]) -> Self {
-        Self {
-            fx: k[0][0],
-            fy: k[1][1],
-            cx: k[0][2],
-            cy: k[1][2],
-        }
+        Self { fx: k[0][0], fy: k[1][1], cx: k[0][2], cy: k[1][2] }
     }
 
     /// The 3 x 3 matrix, row-major.
     pub fn to_matrix(&self) -> [[f64; 3]; 3] {
-        [
-            [self.fx, 0.0, self.cx],
-            [0.0, self.fy, self.cy],
-            [0.0, 0.0, 1.0],
-        ]
+        [[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]]
     }
 
     /// A square-pixel camera of `width x height` with the given vertical = horizontal field of view,
@@ -61,21 +52,12 @@ impl PinholeIntrinsics {
             FocalConvention::Negative => -magnitude,
             FocalConvention::Positive => magnitude,
         };
-        Self {
-            fx: f,
-            fy: f,
-            cx: f64::from(width) / 2.0,
-            cy: f64::from(height) / 2.0,
-        }
+        Self { fx: f, fy: f, cx: f64::from(width) / 2.0, cy: f64::from(height) / 2.0 }
     }
 
     /// Which sign convention these focal lengths follow (by the sign of `fx`).
     pub fn convention(&self) -> FocalConvention {
-        if self.fx < 0.0 {
-            FocalConvention::Negative
-        } else {
-            FocalConvention::Positive
-        }
+        if self.fx < 0.0 { FocalConvention::Negative } else { FocalConvention::Positive }
     }
 
     /// The camera-frame point seen at pixel (column `u`, row `v`) at depth `z`.
@@ -87,11 +69,7 @@ impl PinholeIntrinsics {
     /// The pixel (column, row) and depth of a camera-frame point.
     #[inline]
     pub fn project(&self, p: [f64; 3]) -> (f64, f64, f64) {
-        (
-            p[0] * self.fx / p[2] + self.cx,
-            p[1] * self.fy / p[2] + self.cy,
-            p[2],
-        )
+        (p[0] * self.fx / p[2] + self.cx, p[1] * self.fy / p[2] + self.cy, p[2])
     }
 }
 
@@ -149,7 +127,7 @@ impl Camera {
     /// # Shapes
     /// `depth: [H * W]` metres -> `[H * W]` world points (metres).
     pub fn unproject_depth(&self, depth: &[f32]) -> Vec<[f64; 3]> {
-        let width = self.width as usize;
+        let width = self.width.max(1) as usize;
         depth
             .iter()
             .enumerate()
@@ -174,12 +152,7 @@ mod tests {
         Camera {
             width: 128,
             height: 128,
-            intrinsics: PinholeIntrinsics {
-                fx: -175.838_56,
-                fy: -175.838_56,
-                cx: 64.0,
-                cy: 64.0,
-            },
+            intrinsics: PinholeIntrinsics { fx: -175.838_56, fy: -175.838_56, cx: 64.0, cy: 64.0 },
             extrinsics: [
                 [0.0, -0.42262, -0.90631, 1.35],
                 [-1.0, 0.0, 0.0, 0.0],

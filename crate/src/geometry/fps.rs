@@ -19,9 +19,11 @@ const INITIAL_DISTANCE: f32 = 1e10;
 /// 256 -> 11.0 ms; 64 also suits the network's smaller clouds (4096 -> 1024 points).
 const LEAF_SIZE: usize = 64;
 
-/// Relative safety margin of the subtree-skipping test, far above the float32 rounding of a squared
-/// distance and of the box distance (each a few 1e-7 relative), so a skipped subtree could never have
-/// changed.
+/// Factor on the box distance in the skipping test. Skipping is exact without it: the box corners are
+/// coordinates of the node's own points and float32 rounding is monotone, so for every point q in the
+/// box each `fl(q_a - p_a)^2` is at least the box gap's square on that axis, and summed in the same
+/// order (`squared_distance`) the point's computed distance is at least the box's. The factor only
+/// guards against a future change of either expression's order.
 const SKIP_MARGIN: f32 = 1.0 - 1e-5;
 
 /// Farthest point sampling: `count` indices into `points`, the first being 0.
@@ -89,7 +91,7 @@ struct Node {
 
 impl Node {
     /// Whether no point of the node can come closer to `p` than its current minimum distance: the
-    /// squared distance from `p` to the box, less a margin far above rounding, is at least `max_temp`.
+    /// squared distance from `p` to the box (see [`SKIP_MARGIN`]) is at least `max_temp`.
     #[inline]
     fn unaffected_by(&self, p: &Point) -> bool {
         let gap = |a: usize| (self.lower[a] - p[a]).max(p[a] - self.upper[a]).max(0.0);
@@ -172,11 +174,7 @@ impl TreeSampler {
     fn update_leaf(&mut self, n: usize, centre: &Point) {
         const LANES: usize = 8;
         let (start, end) = (self.nodes[n].start, self.nodes[n].end);
-        let (xs, ys, zs) = (
-            &self.xs[start..end],
-            &self.ys[start..end],
-            &self.zs[start..end],
-        );
+        let (xs, ys, zs) = (&self.xs[start..end], &self.ys[start..end], &self.zs[start..end]);
         let temp = &mut self.temp[start..end];
         let mut lanes = [f32::NEG_INFINITY; LANES];
         let chunks = temp.len() / LANES * LANES;
@@ -195,9 +193,7 @@ impl TreeSampler {
             temp[i] = t;
             lanes[0] = if t > lanes[0] { t } else { lanes[0] };
         }
-        let max_temp = lanes
-            .iter()
-            .fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
+        let max_temp = lanes.iter().fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
         // Inside a leaf the points are in original index order: the first maximum is the lowest index.
         let first = temp.iter().position(|&t| t == max_temp).unwrap_or(0);
         let node = &mut self.nodes[n];
@@ -262,19 +258,12 @@ mod tests {
 
     fn random_cloud(n: usize, seed: u64) -> Vec<Point> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        (0..n)
-            .map(|_| [rng.random(), rng.random(), rng.random::<f32>() * 0.3])
-            .collect()
+        (0..n).map(|_| [rng.random(), rng.random(), rng.random::<f32>() * 0.3]).collect()
     }
 
     #[test]
     fn starts_at_zero_and_picks_the_farthest() {
-        let pts = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [5.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-        ];
+        let pts = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
         assert_eq!(farthest_point_sample_brute_force(&pts, 3), vec![0, 2, 3]);
         assert_eq!(farthest_point_sample(&pts, 3), vec![0, 2, 3]);
     }
@@ -288,12 +277,7 @@ mod tests {
 
     #[test]
     fn fast_equals_brute_force_on_random_clouds() {
-        for (n, m, seed) in [
-            (65, 10, 1),
-            (500, 100, 2),
-            (3000, 3000, 3),
-            (20_000, 1200, 4),
-        ] {
+        for (n, m, seed) in [(65, 10, 1), (500, 100, 2), (3000, 3000, 3), (20_000, 1200, 4)] {
             let pts = random_cloud(n, seed);
             assert_eq!(
                 farthest_point_sample(&pts, m),
@@ -310,10 +294,7 @@ mod tests {
         let mut pts: Vec<Point> = base.iter().cycle().take(900).copied().collect();
         pts.extend((0..400).map(|i| [(i % 20) as f32 * 0.25, (i / 20) as f32 * 0.25, 0.5]));
         for m in [50, 700, 1300, 1500] {
-            assert_eq!(
-                farthest_point_sample(&pts, m),
-                farthest_point_sample_brute_force(&pts, m)
-            );
+            assert_eq!(farthest_point_sample(&pts, m), farthest_point_sample_brute_force(&pts, m));
         }
     }
 

@@ -21,8 +21,9 @@ pub use three_nn::{ThreeNearest, three_nearest};
 /// A point in 3-D, as the network sees it (metres or normalized units, by context).
 pub type Point = [f32; 3];
 
-/// The squared distance the authors' CUDA kernels compute: `((dx*dx) + (dy*dy)) + (dz*dz)` in float32,
-/// in this order and without fused multiply-adds, so that ties and radius tests decide the same way.
+/// The squared distance of the authors' kernels as the parity fixtures define it:
+/// `((dx*dx) + (dy*dy)) + (dz*dz)` in float32, in this order (Rust does not fuse it into
+/// multiply-adds), so that ties and radius tests decide the same way on every platform.
 #[inline(always)]
 pub fn squared_distance(a: &Point, b: &Point) -> f32 {
     let dx = a[0] - b[0];

@@ -32,21 +32,13 @@ impl Quaternion {
     /// Unit length (the identity for a zero or non-finite quaternion).
     pub fn normalized(&self) -> Self {
         let n = self.norm();
-        if n.is_finite() && n > 0.0 {
-            Self(self.0.map(|c| c / n))
-        } else {
-            Self::IDENTITY
-        }
+        if n.is_finite() && n > 0.0 { Self(self.0.map(|c| c / n)) } else { Self::IDENTITY }
     }
 
     /// Unit length with `w >= 0`: the authors' target form (`q` and `-q` are the same rotation).
     pub fn canonical(&self) -> Self {
         let q = self.normalized();
-        if q.0[3] < 0.0 {
-            Self(q.0.map(|c| -c))
-        } else {
-            q
-        }
+        if q.0[3] < 0.0 { Self(q.0.map(|c| -c)) } else { q }
     }
 
     fn unit(&self) -> UnitQuaternion<f64> {
@@ -111,10 +103,7 @@ pub struct Pose {
 impl Pose {
     /// From RLBench's 7 values `[x, y, z, qx, qy, qz, qw]`.
     pub fn from_array(p: [f64; 7]) -> Self {
-        Self {
-            position: [p[0], p[1], p[2]],
-            rotation: Quaternion([p[3], p[4], p[5], p[6]]),
-        }
+        Self { position: [p[0], p[1], p[2]], rotation: Quaternion([p[3], p[4], p[5], p[6]]) }
     }
 
     /// RLBench's 7 values `[x, y, z, qx, qy, qz, qw]`.
@@ -139,10 +128,7 @@ impl Pose {
     /// From a homogeneous matrix (row-major); the rotation block is projected to the nearest rotation.
     pub fn from_matrix(m: &[[f64; 4]; 4]) -> Self {
         let r: [[f64; 3]; 3] = std::array::from_fn(|i| [m[i][0], m[i][1], m[i][2]]);
-        Self {
-            position: [m[0][3], m[1][3], m[2][3]],
-            rotation: Quaternion::from_matrix(&r),
-        }
+        Self { position: [m[0][3], m[1][3], m[2][3]], rotation: Quaternion::from_matrix(&r) }
     }
 
     /// The pose `self * other` (a pose expressed in `self`'s frame, brought to `self`'s parent frame).
@@ -170,9 +156,9 @@ pub fn axis_rotation(axis: usize, angle: f64) -> Quaternion {
         1 => Vector3::y_axis(),
         _ => Vector3::z_axis(),
     };
-    Quaternion::from_unit(UnitQuaternion::from_rotation_matrix(
-        &Rotation3::from_axis_angle(&v, angle),
-    ))
+    Quaternion::from_unit(UnitQuaternion::from_rotation_matrix(&Rotation3::from_axis_angle(
+        &v, angle,
+    )))
 }
 
 #[cfg(test)]
@@ -207,13 +193,9 @@ mod tests {
     fn euler_is_extrinsic_xyz() {
         // Extrinsic x-y-z: first about world x, then world y, then world z: R = Rz Ry Rx.
         let (a, b, c) = (0.3, -0.4, 1.1);
-        let composed = axis_rotation(2, c)
-            .compose(&axis_rotation(1, b))
-            .compose(&axis_rotation(0, a));
-        assert!(same_rotation(
-            Quaternion::from_euler_xyz([a, b, c]),
-            composed
-        ));
+        let composed =
+            axis_rotation(2, c).compose(&axis_rotation(1, b)).compose(&axis_rotation(0, a));
+        assert!(same_rotation(Quaternion::from_euler_xyz([a, b, c]), composed));
     }
 
     #[test]
@@ -229,10 +211,7 @@ mod tests {
         let back = Pose::from_matrix(&p.to_matrix());
         assert!(close(&back.position, &p.position, 1e-12));
         assert!(same_rotation(back.rotation, p.rotation));
-        let offset = Pose {
-            position: [0.0, 0.0, 0.1],
-            rotation: axis_rotation(2, PI / 3.0),
-        };
+        let offset = Pose { position: [0.0, 0.0, 0.1], rotation: axis_rotation(2, PI / 3.0) };
         let m = p.transform_matrix(&offset.to_matrix());
         let composed = p.compose(&offset).to_matrix();
         for r in 0..4 {
@@ -242,9 +221,7 @@ mod tests {
 
     fn unit_quaternion() -> impl Strategy<Value = Quaternion> {
         prop::array::uniform4(-1.0f64..1.0)
-            .prop_filter("non-degenerate", |q| {
-                q.iter().map(|c| c * c).sum::<f64>() > 1e-3
-            })
+            .prop_filter("non-degenerate", |q| q.iter().map(|c| c * c).sum::<f64>() > 1e-3)
             .prop_map(|q| Quaternion(q).normalized())
     }
 

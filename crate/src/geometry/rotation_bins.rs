@@ -32,8 +32,7 @@ impl RotationBins {
 
     /// The Euler angles of the bin centres, in degrees: `bin * 5 - 180`.
     pub fn to_euler_deg(&self) -> [f64; 3] {
-        self.0
-            .map(|b| f64::from(b) * ROTATION_RESOLUTION_DEG - 180.0)
+        self.0.map(|b| f64::from(b) * ROTATION_RESOLUTION_DEG - 180.0)
     }
 
     /// The rotation at the bin centres, in the authors' form (scipy's `as_quat`, not canonicalized).
@@ -65,19 +64,11 @@ mod tests {
             let mut expected = [36u8; 3];
             expected[axis] = 54;
             let q = axis_rotation(axis, std::f64::consts::FRAC_PI_2);
-            assert_eq!(
-                RotationBins::from_quaternion(&q),
-                RotationBins(expected),
-                "axis {axis}"
-            );
+            assert_eq!(RotationBins::from_quaternion(&q), RotationBins(expected), "axis {axis}");
             assert!(RotationBins(expected).to_quaternion().angle_to(&q) < 1e-12);
             expected[axis] = 18;
             let q = axis_rotation(axis, -std::f64::consts::FRAC_PI_2);
-            assert_eq!(
-                RotationBins::from_quaternion(&q),
-                RotationBins(expected),
-                "axis {axis}"
-            );
+            assert_eq!(RotationBins::from_quaternion(&q), RotationBins(expected), "axis {axis}");
         }
     }
 
@@ -89,10 +80,7 @@ mod tests {
         assert_eq!(RotationBins([0, 36, 36]).to_euler_deg(), [-180.0, 0.0, 0.0]);
         assert!(RotationBins([0, 36, 36]).to_quaternion().angle_to(&q) < 1e-12);
         // 177.6 degrees rounds up to the wrap too; 177.4 stays in bin 71.
-        assert_eq!(
-            RotationBins::from_quaternion(&axis_rotation(2, 177.6f64.to_radians())).0[2],
-            0
-        );
+        assert_eq!(RotationBins::from_quaternion(&axis_rotation(2, 177.6f64.to_radians())).0[2], 0);
         assert_eq!(
             RotationBins::from_quaternion(&axis_rotation(2, 177.4f64.to_radians())).0[2],
             71
@@ -112,14 +100,8 @@ mod tests {
     #[test]
     fn rounding_is_half_to_even_like_numpy() {
         // 2.5 degrees -> (182.5) / 5 = 36.5 -> 36 (even); 7.5 degrees -> 37.5 -> 38.
-        assert_eq!(
-            RotationBins::from_quaternion(&axis_rotation(2, 2.5f64.to_radians())).0[2],
-            36
-        );
-        assert_eq!(
-            RotationBins::from_quaternion(&axis_rotation(2, 7.5f64.to_radians())).0[2],
-            38
-        );
+        assert_eq!(RotationBins::from_quaternion(&axis_rotation(2, 2.5f64.to_radians())).0[2], 36);
+        assert_eq!(RotationBins::from_quaternion(&axis_rotation(2, 7.5f64.to_radians())).0[2], 38);
     }
 
     proptest! {

@@ -60,12 +60,7 @@ mod tests {
 
     #[test]
     fn nearest_first_with_inverse_distance_weights() {
-        let coarse = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [3.0, 0.0, 0.0],
-            [0.0, 2.0, 0.0],
-        ];
+        let coarse = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [3.0, 0.0, 0.0], [0.0, 2.0, 0.0]];
         let r = three_nearest(&[[0.25, 0.0, 0.0]], &coarse);
         assert_eq!(r.indices, vec![[0, 1, 3]]);
         let d = r.distances[0];
@@ -79,12 +74,7 @@ mod tests {
 
     #[test]
     fn ties_keep_the_lower_index_first() {
-        let coarse = [
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-        ];
+        let coarse = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]];
         let r = three_nearest(&[[0.0, 0.0, 0.0]], &coarse);
         assert_eq!(r.indices, vec![[0, 1, 2]]);
     }
@@ -101,12 +91,10 @@ mod tests {
     fn brute_force_agrees_on_random_points() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let coarse: Vec<Point> = (0..64)
-            .map(|_| [rng.random(), rng.random(), rng.random()])
-            .collect();
-        let fine: Vec<Point> = (0..256)
-            .map(|_| [rng.random(), rng.random(), rng.random()])
-            .collect();
+        let coarse: Vec<Point> =
+            (0..64).map(|_| [rng.random(), rng.random(), rng.random()]).collect();
+        let fine: Vec<Point> =
+            (0..256).map(|_| [rng.random(), rng.random(), rng.random()]).collect();
         let r = three_nearest(&fine, &coarse);
         for (i, p) in fine.iter().enumerate() {
             let mut order: Vec<u32> = (0..64).collect();

@@ -1,6 +1,8 @@
 //! Network presets and switches: the PointNeXt encoder-decoder sizes of the authors' configs
 //! (`pointnext-{s,b,l,xl}`), the semantic slot, and the paper's ablations (Table 3).
 
+use super::error::ModelError;
+use crate::geometry::ROTATION_BINS;
 use burn::prelude::*;
 
 /// The PointNeXt backbone: stages, widths, radii.
@@ -52,11 +54,7 @@ impl PointNextConfig {
     /// stage's incoming radius, the InvResMLPs after it use it times `radius_scaling`.
     pub fn block_radius(&self, stage: usize, block: usize) -> f32 {
         let incoming = self.radius * self.radius_scaling.powi(stage as i32 - 1);
-        let r = if block == 0 {
-            incoming
-        } else {
-            incoming * self.radius_scaling
-        };
+        let r = if block == 0 { incoming } else { incoming * self.radius_scaling };
         r as f32
     }
 }
@@ -159,6 +157,74 @@ impl SgrV2Config {
         }
     }
 
+    /// Checks that the network can be built and run: one block count per stage, every stride, block
+    /// count, layer count and size at least 1 (stage 0 a stride-1 head), finite positive radii, and
+    /// the 72 rotation bins the action decoding uses.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |field: &str, value: String, reason: &str| {
+            Err(ModelError::Config { field: field.into(), value, reason: reason.into() })
+        };
+        let b = &self.backbone;
+        if b.strides.is_empty() || b.strides.len() != b.blocks.len() {
+            return bad(
+                "backbone.blocks",
+                format!("{:?}", b.blocks),
+                &format!("needs one entry per stage of backbone.strides {:?}", b.strides),
+            );
+        }
+        if b.strides[0] != 1 || b.strides.contains(&0) {
+            return bad(
+                "backbone.strides",
+                format!("{:?}", b.strides),
+                "stage 0 must be 1, the rest >= 1",
+            );
+        }
+        if b.blocks.contains(&0) {
+            return bad("backbone.blocks", format!("{:?}", b.blocks), "every stage needs a block");
+        }
+        for (field, value) in [
+            ("backbone.width", b.width),
+            ("backbone.nsample", b.nsample),
+            ("backbone.expansion", b.expansion),
+            ("backbone.sa_layers", b.sa_layers),
+            ("head_channels", self.head_channels),
+        ] {
+            if value == 0 {
+                return bad(field, "0".into(), "must be at least 1");
+            }
+        }
+        if !(b.radius.is_finite()
+            && b.radius > 0.0
+            && b.radius_scaling.is_finite()
+            && b.radius_scaling > 0.0)
+        {
+            return bad(
+                "backbone.radius",
+                format!("{} (scaling {})", b.radius, b.radius_scaling),
+                "radius and scaling must be finite and positive",
+            );
+        }
+        let stride: usize = b.strides.iter().product();
+        if self.num_points < stride {
+            return bad(
+                "num_points",
+                self.num_points.to_string(),
+                &format!("fewer than the total stride {stride}"),
+            );
+        }
+        if self.rotation_bins != ROTATION_BINS {
+            return bad(
+                "rotation_bins",
+                self.rotation_bins.to_string(),
+                "the action decoding uses 72 bins of 5 degrees",
+            );
+        }
+        if self.semantic_channels == Some(0) {
+            return bad("semantic_channels", "0".into(), "use null for no semantic branch");
+        }
+        Ok(())
+    }
+
     /// The same network with the semantic branch: the `2048 -> 4 x width` projection of the 2-D
     /// encoder's map and the slot after stage 2, as the authors fuse CLIP.
     pub fn with_semantic(mut self) -> Self {
@@ -188,13 +254,7 @@ mod tests {
         assert_eq!(radii, vec![0.1, 0.2, 0.2, 0.2]);
         assert_eq!(xl.backbone.block_radius(4, 0), 0.8);
         assert_eq!(xl.backbone.block_radius(4, 1), 1.6);
-        assert_eq!(
-            SgrV2Config::s().backbone.stage_channels(),
-            vec![32, 64, 128, 256, 512]
-        );
-        assert_eq!(
-            SgrV2Config::xl().with_semantic().semantic_channels,
-            Some(256)
-        );
+        assert_eq!(SgrV2Config::s().backbone.stage_channels(), vec![32, 64, 128, 256, 512]);
+        assert_eq!(SgrV2Config::xl().with_semantic().semantic_channels, Some(256));
     }
 }

@@ -35,9 +35,7 @@ impl ConvBn1d {
     /// A block `in -> out`, with or without the ReLU.
     pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
         Self {
-            conv: Conv1dConfig::new(input, output, 1)
-                .with_bias(false)
-                .init(device),
+            conv: Conv1dConfig::new(input, output, 1).with_bias(false).init(device),
             bn: BatchNormConfig::new(output).init(device),
             relu,
         }
@@ -66,9 +64,7 @@ impl ConvBn2d {
     /// A block `in -> out`, with or without the ReLU.
     pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
         Self {
-            conv: Conv2dConfig::new([input, output], [1, 1])
-                .with_bias(false)
-                .init(device),
+            conv: Conv2dConfig::new([input, output], [1, 1]).with_bias(false).init(device),
             bn: BatchNormConfig::new(output).init(device),
             relu,
         }
@@ -146,9 +142,7 @@ pub struct Conv1dBias {
 impl Conv1dBias {
     /// A layer `in -> out`.
     pub fn new(input: usize, output: usize, device: &Device) -> Self {
-        Self {
-            conv: Conv1dConfig::new(input, output, 1).init(device),
-        }
+        Self { conv: Conv1dConfig::new(input, output, 1).init(device) }
     }
 
     /// # Shapes

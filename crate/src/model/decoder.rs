@@ -21,12 +21,7 @@ impl Decoder {
         let channels = config.stage_channels();
         let decoder = (0..channels.len() - 1)
             .map(|j| {
-                vec![FeaturePropagation::new(
-                    channels[j],
-                    channels[j + 1],
-                    channels[j],
-                    device,
-                )]
+                vec![FeaturePropagation::new(channels[j], channels[j + 1], channels[j], device)]
             })
             .collect();
         Self { decoder }

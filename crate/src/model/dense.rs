@@ -16,10 +16,7 @@ pub struct DenseBlock {
 impl DenseBlock {
     /// A layer `in -> out`, with or without the ReLU.
     pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
-        Self {
-            linear: LinearConfig::new(input, output).init(device),
-            relu,
-        }
+        Self { linear: LinearConfig::new(input, output).init(device), relu }
     }
 
     /// # Shapes

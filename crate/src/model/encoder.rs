@@ -110,12 +110,7 @@ impl Encoder {
                     EncoderBlock::Stem(stem) => stem.convs[0].forward(x),
                     EncoderBlock::SetAbstraction(sa) => {
                         let t = &plan.strided[stage - 1];
-                        sa.forward(
-                            x,
-                            t.fps.clone(),
-                            t.neighbours[b].clone(),
-                            t.offsets[b].clone(),
-                        )
+                        sa.forward(x, t.fps.clone(), t.neighbours[b].clone(), t.offsets[b].clone())
                     }
                     EncoderBlock::InvResMlp(block) => {
                         let t = &plan.strided[stage - 1];

@@ -26,14 +26,36 @@ pub enum ModelError {
         minimum: usize,
     },
     /// A NaN or infinite input value.
-    #[error("an input value is {value}, not a finite number")]
+    #[error("input `{field}` value {index} is {value}, not a finite number")]
     NonFinite {
+        /// The input.
+        field: String,
+        /// Its flat index.
+        index: usize,
         /// The value.
         value: f32,
     },
     /// Semantic features given to a network built without the semantic branch.
     #[error("semantic features were given, but this network has no semantic branch")]
     SemanticWithoutBranch,
+    /// A network with a semantic slot run without semantic features.
+    #[error(
+        "this network fuses {channels} channels of semantic features after stage 2, and none were given"
+    )]
+    SemanticMissing {
+        /// The slot's channels.
+        channels: usize,
+    },
+    /// A configuration value the network cannot be built with.
+    #[error("configuration field `{field}` = {value}: {reason}")]
+    Config {
+        /// The field.
+        field: String,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A weights file that does not fit the network.
     #[error("{file}: {reason}")]
     Weights {

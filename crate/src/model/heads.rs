@@ -87,9 +87,7 @@ fn point_softmax(logits: Tensor<3>) -> Tensor<2> {
 /// `values: [B, N, C]`, `weights: [B, N]` -> `[B, C]`.
 fn weighted_sum(values: Tensor<3>, weights: Tensor<2>) -> Tensor<2> {
     let [b, n, c] = values.dims();
-    (values * weights.reshape([b, n, 1]))
-        .sum_dim(1)
-        .reshape([b, c])
+    (values * weights.reshape([b, n, 1])).sum_dim(1).reshape([b, c])
 }
 
 impl PointHeads {
@@ -137,14 +135,8 @@ impl PointHeads {
     pub fn forward(&self, features: Tensor<3>, xyz: Tensor<3>, trace: &mut Trace) -> SgrV2Output {
         let trans_stem = self.f_trans_stem.forward(features.clone()); // [B, N, C]
         trace.record("trans_stem".into(), &trans_stem);
-        let offset = self
-            .f_trans2
-            .forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
-        let targets = if self.absolute_position {
-            offset
-        } else {
-            offset + xyz
-        };
+        let offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
+        let targets = if self.absolute_position { offset } else { offset + xyz };
         let point_targets = targets.clamp(-1.0, 1.0); // [B, N, 3]
         let w_trans = self.weights(&self.f_attention1, &self.f_attention2, trans_stem); // [B, N]
         let translation = weighted_sum(point_targets.clone(), w_trans.clone()).clamp(-1.0, 1.0);
@@ -154,21 +146,11 @@ impl PointHeads {
         let logits = self
             .f_rot_grip_collision2
             .forward(self.f_rot_grip_collision1.forward(rgc_stem.clone()));
-        let w_rot = self.weights(
-            &self.f_rot_attention1,
-            &self.f_rot_attention2,
-            rgc_stem.clone(),
-        );
-        let w_grip = self.weights(
-            &self.f_grip_attention1,
-            &self.f_grip_attention2,
-            rgc_stem.clone(),
-        );
-        let w_coll = self.weights(
-            &self.f_collision_attention1,
-            &self.f_collision_attention2,
-            rgc_stem,
-        );
+        let w_rot = self.weights(&self.f_rot_attention1, &self.f_rot_attention2, rgc_stem.clone());
+        let w_grip =
+            self.weights(&self.f_grip_attention1, &self.f_grip_attention2, rgc_stem.clone());
+        let w_coll =
+            self.weights(&self.f_collision_attention1, &self.f_collision_attention2, rgc_stem);
 
         let bins = self.rotation_bins;
         let group = |start: usize, len: usize| softmax(logits.clone().narrow(2, start, len), 2);

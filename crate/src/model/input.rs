@@ -26,18 +26,16 @@ fn expect_len(field: &str, got: usize, expected: usize, shape: &str) -> Result<(
     if got == expected {
         Ok(())
     } else {
-        Err(ModelError::InputShape {
-            field: field.into(),
-            got,
-            expected,
-            shape: shape.into(),
-        })
+        Err(ModelError::InputShape { field: field.into(), got, expected, shape: shape.into() })
     }
 }
 
 impl NetworkInput {
-    /// Builds the input from flat row-major arrays: `xyz` and `rgb` `[B, N, 3]`, `proprio` `[B, 4]`,
-    /// `semantic` `[B, S, N]` with `S` the configuration's semantic channels.
+    /// Builds the input from flat row-major arrays, and plans FPS / ball query / 3-NN from `xyz`.
+    /// A network with a semantic slot needs `semantic`; one without refuses it.
+    ///
+    /// # Shapes
+    /// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: `[B, S, N]`.
     pub fn from_arrays(
         config: &SgrV2Config,
         batch: usize,
@@ -52,36 +50,29 @@ impl NetworkInput {
                 field: "xyz".into(),
                 got: xyz.len(),
                 expected: 3 * batch.max(1),
-                shape: "[B, N, 3] with B >= 1, N >= 1".into(),
+                shape: "a non-zero multiple of it: [B, N, 3]".into(),
             });
         }
         let n = xyz.len() / (3 * batch);
         let stride = config.backbone.strides.iter().product::<usize>();
         if n < stride {
-            return Err(ModelError::TooFewPoints {
-                points: n,
-                minimum: stride,
-            });
+            return Err(ModelError::TooFewPoints { points: n, minimum: stride });
         }
         expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
         expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
-        if let Some(bad) = xyz
-            .iter()
-            .chain(rgb)
-            .chain(proprio)
-            .find(|v| !v.is_finite())
-        {
-            return Err(ModelError::NonFinite { value: *bad });
+        for (field, values) in [("xyz", xyz), ("rgb", rgb), ("proprio", proprio)] {
+            if let Some(index) = values.iter().position(|v| !v.is_finite()) {
+                let value = values[index];
+                return Err(ModelError::NonFinite { field: field.into(), index, value });
+            }
         }
         let semantic = match (semantic, config.semantic_channels) {
-            (None, _) => None,
+            (None, None) => None,
+            (None, Some(channels)) => return Err(ModelError::SemanticMissing { channels }),
             (Some(_), None) => return Err(ModelError::SemanticWithoutBranch),
             (Some(s), Some(c)) => {
                 expect_len("semantic", s.len(), batch * c * n, "[B, S, N]")?;
-                Some(Tensor::from_data(
-                    TensorData::new(s.to_vec(), [batch, c, n]),
-                    device,
-                ))
+                Some(Tensor::from_data(TensorData::new(s.to_vec(), [batch, c, n]), device))
             }
         };
         let clouds: Vec<Vec<Point>> = xyz

@@ -14,9 +14,7 @@ pub struct LocalAggregation {
 impl LocalAggregation {
     /// Aggregation of `channels`-wide features.
     pub fn new(channels: usize, device: &Device) -> Self {
-        Self {
-            convs: vec![ConvBn2d::new(channels + 3, channels, true, device)],
-        }
+        Self { convs: vec![ConvBn2d::new(channels + 3, channels, true, device)] }
     }
 
     /// # Shapes

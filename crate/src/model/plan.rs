@@ -67,11 +67,7 @@ impl CloudPlan {
             let mut blocks = Vec::with_capacity(config.blocks[stage]);
             for block in 0..config.blocks[stage] {
                 let radius = config.block_radius(stage, block);
-                let support = if block == 0 {
-                    previous.as_slice()
-                } else {
-                    centres.as_slice()
-                };
+                let support = if block == 0 { previous.as_slice() } else { centres.as_slice() };
                 blocks.push(group(support, &centres, radius, config.nsample));
             }
             fps.push(chosen);
@@ -86,13 +82,7 @@ impl CloudPlan {
                 interpolation_weights.push(nn.weights);
             }
         }
-        Self {
-            positions,
-            fps,
-            groupings,
-            interpolation_indices,
-            interpolation_weights,
-        }
+        Self { positions, fps, groupings, interpolation_indices, interpolation_weights }
     }
 }
 
@@ -137,6 +127,10 @@ fn offset_indices<'a>(
 
 impl BatchPlan {
     /// Stacks the plans of a batch (all from the same backbone and cloud size).
+    ///
+    /// # Shapes
+    /// `plans: [B]` of clouds of `N` points -> index tensors `[B * ..]` with batch offsets, offsets
+    /// `[B, 3, M, K]`, interpolation weights `[B, 1, N_j, 3]`.
     pub fn new(plans: &[CloudPlan], k: usize, device: &Device) -> Self {
         let batch = plans.len();
         let stage_points: Vec<usize> = plans[0].positions.iter().map(Vec::len).collect();
@@ -145,34 +139,22 @@ impl BatchPlan {
         for stage in 1..stages {
             let previous = stage_points[stage - 1];
             let m = stage_points[stage];
-            let fps = offset_indices(
-                plans.iter().map(|p| p.fps[stage].as_slice()),
-                previous,
-                device,
-            );
+            let fps =
+                offset_indices(plans.iter().map(|p| p.fps[stage].as_slice()), previous, device);
             let blocks = plans[0].groupings[stage].len();
             let mut neighbours = Vec::with_capacity(blocks);
             let mut offsets = Vec::with_capacity(blocks);
             for block in 0..blocks {
                 let support = if block == 0 { previous } else { m };
-                let idx = plans
-                    .iter()
-                    .map(|p| p.groupings[stage][block].indices.as_slice());
+                let idx = plans.iter().map(|p| p.groupings[stage][block].indices.as_slice());
                 neighbours.push(offset_indices(idx, support, device));
                 let dp: Vec<f32> = plans
                     .iter()
                     .flat_map(|p| p.groupings[stage][block].offsets.iter().copied())
                     .collect();
-                offsets.push(Tensor::from_data(
-                    TensorData::new(dp, [batch, 3, m, k]),
-                    device,
-                ));
+                offsets.push(Tensor::from_data(TensorData::new(dp, [batch, 3, m, k]), device));
             }
-            strided.push(StageTensors {
-                fps,
-                neighbours,
-                offsets,
-            });
+            strided.push(StageTensors { fps, neighbours, offsets });
         }
         let mut interpolation_indices = Vec::new();
         let mut interpolation_weights = Vec::new();
@@ -181,13 +163,7 @@ impl BatchPlan {
             let fine = stage_points[j];
             let flat: Vec<Vec<u32>> = plans
                 .iter()
-                .map(|p| {
-                    p.interpolation_indices[j]
-                        .iter()
-                        .flatten()
-                        .copied()
-                        .collect()
-                })
+                .map(|p| p.interpolation_indices[j].iter().flatten().copied().collect())
                 .collect();
             interpolation_indices.push(offset_indices(
                 flat.iter().map(Vec::as_slice),
@@ -198,18 +174,10 @@ impl BatchPlan {
                 .iter()
                 .flat_map(|p| p.interpolation_weights[j].iter().flatten().copied())
                 .collect();
-            interpolation_weights.push(Tensor::from_data(
-                TensorData::new(w, [batch, 1, fine, 3]),
-                device,
-            ));
+            interpolation_weights
+                .push(Tensor::from_data(TensorData::new(w, [batch, 1, fine, 3]), device));
         }
-        Self {
-            batch,
-            stage_points,
-            strided,
-            interpolation_indices,
-            interpolation_weights,
-        }
+        Self { batch, stage_points, strided, interpolation_indices, interpolation_weights }
     }
 }
 

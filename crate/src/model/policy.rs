@@ -12,7 +12,7 @@ use crate::data::{
     DataError, KeyframeAction, Observation, PointCloud, PointSampling, proprioception,
 };
 use crate::geometry::{RotationBins, SceneBounds};
-use crate::weights::load_weights;
+use crate::weights::{LoadReport, load_weights};
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 use web_time::Instant;
@@ -31,20 +31,52 @@ pub struct PolicyConfig {
 }
 
 impl PolicyConfig {
+    /// Checks the network configuration, the sampling sizes and the bounds.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.network.validate()?;
+        let bad = |field: &str, value: String, reason: &str| {
+            Err(ModelError::Config { field: field.into(), value, reason: reason.into() })
+        };
+        if self.sampling.points != self.network.num_points {
+            return bad(
+                "sampling.points",
+                self.sampling.points.to_string(),
+                &format!("must equal network.num_points = {}", self.network.num_points),
+            );
+        }
+        if self.sampling.fps_points < self.sampling.points {
+            return bad(
+                "sampling.fps_points",
+                self.sampling.fps_points.to_string(),
+                "below sampling.points",
+            );
+        }
+        let b = &self.bounds;
+        if (0..3).any(|i| !(b.min[i].is_finite() && b.max[i].is_finite() && b.max[i] > b.min[i])) {
+            return bad(
+                "bounds",
+                format!("{:?} .. {:?}", b.min, b.max),
+                "every axis needs finite min < max",
+            );
+        }
+        if self.network.semantic_channels.is_some() {
+            // NOTE: the semantic encoder (2-D trunk + back-projection) is not built yet, so a policy
+            // cannot produce the semantic features such a network needs.
+            return bad(
+                "network.semantic_channels",
+                format!("{:?}", self.network.semantic_channels),
+                "the policy has no semantic encoder yet; use a network without the semantic branch",
+            );
+        }
+        Ok(())
+    }
+
     /// A policy of `network` with the authors' bounds and sampling (`network.num_points` points).
     pub fn new(network: SgrV2Config) -> Self {
         // The authors keep 4800 by FPS for 4096 points; other sizes keep the same ratio.
         let points = network.num_points;
-        let sampling = PointSampling {
-            points,
-            fps_points: points * 4800 / 4096,
-            seed: Some(0),
-        };
-        Self {
-            network,
-            bounds: SceneBounds::RLBENCH,
-            sampling,
-        }
+        let sampling = PointSampling { points, fps_points: points * 4800 / 4096, seed: Some(0) };
+        Self { network, bounds: SceneBounds::RLBENCH, sampling }
     }
 }
 
@@ -76,7 +108,8 @@ pub struct Prediction {
     pub points: Vec<[f32; 3]>,
     /// Their colours.
     pub colors: Vec<[u8; 3]>,
-    /// Every point's target position (world metres).
+    /// Every point's target position (world metres). This and the weights below have one entry per
+    /// point, or a single entry with the no-decoder ablation (one prediction from the global feature).
     pub point_targets: Vec<[f32; 3]>,
     /// Translation weights per point.
     pub weights_translation: Vec<f32>,
@@ -145,8 +178,7 @@ fn raw_from(values: Vec<Vec<f32>>) -> Raw {
 }
 
 fn to_vec(data: TensorData) -> Result<Vec<f32>, PolicyError> {
-    data.try_into_vec_as::<f32>()
-        .map_err(|e| PolicyError::Readback(format!("{e:?}")))
+    data.try_into_vec_as::<f32>().map_err(|e| PolicyError::Readback(format!("{e:?}")))
 }
 
 /// The policy: a network with its preprocessing, on one device.
@@ -156,6 +188,8 @@ pub struct Policy {
     pub model: SgrV2,
     /// Bounds and sampling.
     pub config: PolicyConfig,
+    /// What loading the weights reported (tensors the network did not use), when loaded from a file.
+    pub load_report: Option<LoadReport>,
     device: Device,
 }
 
@@ -173,12 +207,14 @@ fn elapsed_ms(since: Instant) -> f64 {
 
 impl Policy {
     /// A policy with fresh (untrained) weights.
-    pub fn new(config: PolicyConfig, device: &Device) -> Self {
-        Self {
+    pub fn new(config: PolicyConfig, device: &Device) -> Result<Self, ModelError> {
+        config.validate()?;
+        Ok(Self {
             model: config.network.init(device),
             config,
+            load_report: None,
             device: device.clone(),
-        }
+        })
     }
 
     /// A policy from a model folder's `config.json` text and `model.safetensors` bytes.
@@ -188,17 +224,14 @@ impl Policy {
         origin: &str,
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let config: PolicyConfig =
-            serde_json::from_str(config_json).map_err(|e| ModelError::Weights {
-                file: format!("{origin}/config.json"),
-                reason: e.to_string(),
-            })?;
-        let mut policy = Self::new(config, device);
-        load_weights(
-            &mut policy.model,
-            weights,
-            &format!("{origin}/model.safetensors"),
-        )?;
+        let config_file = format!("{origin}/config.json");
+        let config: PolicyConfig = serde_json::from_str(config_json).map_err(|e| {
+            ModelError::Weights { file: config_file.clone(), reason: e.to_string() }
+        })?;
+        let mut policy = Self::new(config, device)
+            .map_err(|e| ModelError::Weights { file: config_file, reason: e.to_string() })?;
+        let weights_file = format!("{origin}/model.safetensors");
+        policy.load_report = Some(load_weights(&mut policy.model, weights, &weights_file)?);
         Ok(policy)
     }
 
@@ -213,12 +246,7 @@ impl Policy {
             })
         };
         let config = String::from_utf8_lossy(&read("config.json")?).into_owned();
-        Self::from_bytes(
-            &config,
-            read("model.safetensors")?,
-            &dir.display().to_string(),
-            device,
-        )
+        Self::from_bytes(&config, read("model.safetensors")?, &dir.display().to_string(), device)
     }
 
     /// Writes the model folder: `config.json` and `model.safetensors`.
@@ -229,12 +257,10 @@ impl Policy {
             reason: e.to_string(),
         };
         std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-        let config =
-            serde_json::to_string_pretty(&self.config).map_err(|e| ModelError::Weights {
-                file: "config.json".into(),
-                reason: e.to_string(),
-            })?;
         let path = dir.join("config.json");
+        let config = serde_json::to_string_pretty(&self.config).map_err(|e| {
+            ModelError::Weights { file: path.display().to_string(), reason: e.to_string() }
+        })?;
         std::fs::write(&path, config).map_err(|e| io(&path, e))?;
         crate::weights::save_weights_file(&self.model, &dir.join("model.safetensors"))
     }
@@ -249,17 +275,10 @@ impl Policy {
         let bounds = &self.config.bounds;
         let cropped = obs.point_cloud(bounds)?;
         let cloud = cropped.select(&self.config.sampling.sample(&cropped.xyz));
-        let xyz: Vec<f32> = cloud
-            .xyz
-            .iter()
-            .flat_map(|p| bounds.normalize(p.map(f64::from)))
-            .collect();
-        let rgb: Vec<f32> = cloud
-            .rgb
-            .iter()
-            .flatten()
-            .map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0)
-            .collect();
+        let xyz: Vec<f32> =
+            cloud.xyz.iter().flat_map(|p| bounds.normalize(p.map(f64::from))).collect();
+        let rgb: Vec<f32> =
+            cloud.rgb.iter().flatten().map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0).collect();
         let proprio = proprioception(obs, step);
         let crop_and_sampling_ms = elapsed_ms(t);
         let t = Instant::now();
@@ -272,12 +291,7 @@ impl Policy {
             None,
             &self.device,
         )?;
-        Ok(Prepared {
-            cloud,
-            input,
-            crop_and_sampling_ms,
-            index_plan_ms: elapsed_ms(t),
-        })
+        Ok(Prepared { cloud, input, crop_and_sampling_ms, index_plan_ms: elapsed_ms(t) })
     }
 
     fn finish(&self, prepared: Prepared, raw: Raw, network_ms: f64) -> Prediction {
@@ -285,9 +299,7 @@ impl Policy {
         let bounds = &self.config.bounds;
         let bins = self.config.network.rotation_bins;
         let argmax = |v: &[f32]| {
-            v.iter()
-                .enumerate()
-                .fold(0, |best, (i, &p)| if p > v[best] { i } else { best })
+            v.iter().enumerate().fold(0, |best, (i, &p)| if p > v[best] { i } else { best })
         };
         let rotation_bins = RotationBins(std::array::from_fn(|a| {
             argmax(&raw.rotation_probs[a * bins..(a + 1) * bins]) as u8

@@ -41,6 +41,9 @@ pub struct SemanticProjection {
     pub conv2d: Conv2d,
 }
 
+// NOTE: the projection is the first trainable layer of the semantic encoder (2-D trunk ->
+// projection -> bilinear resize -> back-projection to points), which comes with its own issue; here it
+// exists so the authors' semantic state dicts load and their parameter count is matched.
 impl SemanticProjection {
     /// # Shapes
     /// `map: [B, 2048, H, W]` -> `[B, S, H, W]`.
@@ -73,11 +76,7 @@ impl SgrV2Config {
         let backbone = &self.backbone;
         let channels = backbone.stage_channels();
         let no_decoder = self.ablation.no_decoder;
-        let head_input = if no_decoder {
-            channels[channels.len() - 1]
-        } else {
-            channels[0]
-        };
+        let head_input = if no_decoder { channels[channels.len() - 1] } else { channels[0] };
         let downsample_layer_list = self
             .semantic_channels
             .zip(self.semantic_projection)
@@ -116,6 +115,9 @@ impl SgrV2Config {
 
 impl SgrV2 {
     /// The forward pass.
+    ///
+    /// # Shapes
+    /// As [`SgrV2::forward_traced`].
     pub fn forward(&self, input: &NetworkInput) -> SgrV2Output {
         self.forward_traced(input, &mut Trace::off())
     }
@@ -129,17 +131,13 @@ impl SgrV2 {
         let [b, n, _] = input.xyz.dims();
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
         trace.record("rgb_emb".into(), &rgb);
-        let proprio = self
-            .proprio_preprocess
-            .forward(input.proprio.clone().reshape([b, 1, 4]));
+        let proprio = self.proprio_preprocess.forward(input.proprio.clone().reshape([b, 1, 4]));
         trace.record("proprio_emb".into(), &proprio); // [B, 1, 32]
         let proprio = proprio.expand([b, n, PROPRIO_CHANNELS]); // [B, N, 32]
         let features = Tensor::cat(vec![rgb, proprio], 2).swap_dims(1, 2); // [B, 96, N]
 
         let network = &self.point_network;
-        let stages = network
-            .encoder
-            .forward(features, input.semantic.clone(), &input.plan, trace);
+        let stages = network.encoder.forward(features, input.semantic.clone(), &input.plan, trace);
         let (decoded, xyz) = match &network.decoder {
             Some(decoder) => {
                 let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]

@@ -19,10 +19,7 @@ impl Trace {
 
     /// A trace that records every intermediate.
     pub fn on() -> Self {
-        Self {
-            enabled: true,
-            entries: Vec::new(),
-        }
+        Self { enabled: true, entries: Vec::new() }
     }
 
     /// Records `tensor` under `name` when switched on.

@@ -7,8 +7,7 @@
 
 use serde_json::Value;
 use sgrv2::data::image::{DepthEncoding, decode_depth_png, decode_rgb_png};
-use sgrv2::data::low_dim::parse_low_dim;
-use sgrv2::data::{FileMap, PointSampling, RLBENCH_CAMERAS, find_episodes, import_episode};
+use sgrv2::data::{FileMap, PointSampling, find_episodes, import_episode};
 use sgrv2::geometry::{SceneBounds, farthest_point_sample, farthest_point_sample_brute_force};
 use std::error::Error;
 use std::path::PathBuf;
@@ -98,11 +97,7 @@ struct Row {
 
 impl Row {
     fn new(label: impl Into<String>, seconds: Vec<f64>, note: impl Into<String>) -> Self {
-        Self {
-            label: label.into(),
-            seconds,
-            note: note.into(),
-        }
+        Self { label: label.into(), seconds, note: note.into() }
     }
 }
 
@@ -110,11 +105,7 @@ impl Row {
 fn summary(seconds: &[f64]) -> (f64, f64) {
     let mut s = seconds.to_vec();
     s.sort_by(f64::total_cmp);
-    let median = if s.is_empty() {
-        f64::NAN
-    } else {
-        s[s.len() / 2]
-    };
+    let median = if s.is_empty() { f64::NAN } else { s[s.len() / 2] };
     (median * 1e3, s.first().copied().unwrap_or(f64::NAN) * 1e3)
 }
 
@@ -138,15 +129,8 @@ fn same_indices(ours: &[u32], theirs: &[u32]) -> String {
     let mine: std::collections::HashSet<u32> = ours.iter().copied().collect();
     let common = theirs.iter().collect::<std::collections::HashSet<_>>();
     let shared = common.iter().filter(|i| mine.contains(i)).count();
-    let first = ours
-        .iter()
-        .zip(theirs)
-        .position(|(a, b)| a != b)
-        .unwrap_or(ours.len());
-    format!(
-        "departs from ours at sample {first}; {shared} of {} indices shared",
-        ours.len()
-    )
+    let first = ours.iter().zip(theirs).position(|(a, b)| a != b).unwrap_or(ours.len());
+    format!("departs from ours at sample {first}; {shared} of {} indices shared", ours.len())
 }
 
 const FPSAMPLE_SCRIPT: &str = r#"
@@ -191,11 +175,9 @@ fn fpsample_rows(
     std::fs::remove_file(&path).ok();
     let output = output.map_err(|e| format!("cannot run `{}`: {e}", args.python))?;
     if !output.status.success() {
-        return Err(format!(
-            "fpsample script failed: {}",
-            String::from_utf8_lossy(&output.stderr)
-        )
-        .into());
+        return Err(
+            format!("fpsample script failed: {}", String::from_utf8_lossy(&output.stderr)).into()
+        );
     }
     let v: Value = serde_json::from_slice(&output.stdout)?;
     if let Some(e) = v.get("error").and_then(Value::as_str) {
@@ -204,12 +186,8 @@ fn fpsample_rows(
     let version = v["version"].as_str().unwrap_or("?");
     let mut rows = Vec::new();
     for name in ["fps_sampling", "bucket_fps_kdtree_sampling"] {
-        let seconds: Vec<f64> = v[name]["seconds"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(Value::as_f64)
-            .collect();
+        let seconds: Vec<f64> =
+            v[name]["seconds"].as_array().into_iter().flatten().filter_map(Value::as_f64).collect();
         let indices: Vec<u32> = v[name]["indices"]
             .as_array()
             .into_iter()
@@ -232,35 +210,20 @@ fn preprocess(args: &PreprocessArgs) -> Result<(), Box<dyn Error>> {
         .next()
         .ok_or_else(|| format!("{}: no RLBench episode here", args.episode.display()))?;
     let episode = import_episode(&files, &at)?;
-    let obs = episode
-        .frames
-        .get(args.frame)
-        .ok_or("--frame is past the episode's end")?;
-    let pickle = if at.root.is_empty() {
-        "low_dim_obs.pkl".to_string()
-    } else {
-        format!("{}/low_dim_obs.pkl", at.root)
-    };
-    let low_dim = parse_low_dim(files.require(&pickle)?, &pickle)?;
-    let calibration = &low_dim[args.frame].cameras;
-    let root = |p: String| {
-        if at.root.is_empty() {
-            p
-        } else {
-            format!("{}/{p}", at.root)
-        }
-    };
-    let images: Vec<(String, String, DepthEncoding)> = RLBENCH_CAMERAS
+    let obs = episode.frames.get(args.frame).ok_or("--frame is past the episode's end")?;
+    // The frame's image files, with each camera's near / far as the importer read them.
+    let images: Vec<(String, String, DepthEncoding)> = obs
+        .cameras
         .iter()
-        .map(|c| {
-            let cal = &calibration[*c];
+        .map(|view| {
+            let file = |kind: &str| {
+                let name = format!("{}_{kind}/{}.png", view.name, args.frame);
+                if at.root.is_empty() { name } else { format!("{}/{name}", at.root) }
+            };
             (
-                root(format!("{c}_rgb/{}.png", args.frame)),
-                root(format!("{c}_depth/{}.png", args.frame)),
-                DepthEncoding::Rlbench24 {
-                    near: cal.near,
-                    far: cal.far,
-                },
+                file("rgb"),
+                file("depth"),
+                DepthEncoding::Rlbench24 { near: view.near, far: view.far },
             )
         })
         .collect();
@@ -270,9 +233,7 @@ fn preprocess(args: &PreprocessArgs) -> Result<(), Box<dyn Error>> {
         let mut pixels = 0;
         for (rgb, depth, enc) in &images {
             pixels += decode_rgb_png(files.require(rgb)?, rgb, None)?.data.len() / 3;
-            pixels += decode_depth_png(files.require(depth)?, depth, *enc, None)?
-                .metres
-                .len();
+            pixels += decode_depth_png(files.require(depth)?, depth, *enc, None)?.metres.len();
         }
         Ok(pixels)
     });
@@ -282,19 +243,12 @@ fn preprocess(args: &PreprocessArgs) -> Result<(), Box<dyn Error>> {
     let cloud = cloud?;
     let n = cloud.len();
     let (t_fps, fps) = time(r, || farthest_point_sample(&cloud.xyz, args.fps_points));
-    let (t_brute, brute) = time(r.div_ceil(3), || {
-        farthest_point_sample_brute_force(&cloud.xyz, args.fps_points)
-    });
-    let sampling = PointSampling {
-        fps_points: args.fps_points,
-        points: args.points,
-        seed: Some(0),
-    };
+    let (t_brute, brute) =
+        time(r.div_ceil(3), || farthest_point_sample_brute_force(&cloud.xyz, args.fps_points));
+    let sampling =
+        PointSampling { fps_points: args.fps_points, points: args.points, seed: Some(0) };
     let kept: Vec<[f32; 3]> = fps.iter().map(|&i| cloud.xyz[i as usize]).collect();
-    let subset = PointSampling {
-        fps_points: usize::MAX,
-        ..sampling
-    };
+    let subset = PointSampling { fps_points: usize::MAX, ..sampling };
     let (t_random, _) = time(r, || subset.sample(&kept));
     let (t_total, total) = time(r, || -> Result<usize, Box<dyn Error>> {
         for (rgb, depth, enc) in &images {
@@ -308,28 +262,12 @@ fn preprocess(args: &PreprocessArgs) -> Result<(), Box<dyn Error>> {
 
     let m = args.fps_points;
     let mut rows = vec![
-        Row::new(
-            "decode 8 PNGs (4 RGB + 4 depth)",
-            t_decode,
-            "each 128 x 128",
-        ),
-        Row::new(
-            "unproject + crop, 4 cameras",
-            t_crop,
-            format!("{n} points in bounds"),
-        ),
+        Row::new("decode 8 PNGs (4 RGB + 4 depth)", t_decode, "each 128 x 128"),
+        Row::new("unproject + crop, 4 cameras", t_crop, format!("{n} points in bounds")),
         Row::new(format!("FPS {n} -> {m}, ours"), t_fps, "exact"),
-        Row::new(
-            format!("FPS {n} -> {m}, brute force"),
-            t_brute,
-            same_indices(&fps, &brute),
-        ),
+        Row::new(format!("FPS {n} -> {m}, brute force"), t_brute, same_indices(&fps, &brute)),
         Row::new(format!("random {} of {m}", args.points), t_random, "seeded"),
-        Row::new(
-            "total: decode -> crop -> FPS -> random",
-            t_total,
-            format!("{total} points"),
-        ),
+        Row::new("total: decode -> crop -> FPS -> random", t_total, format!("{total} points")),
     ];
     if args.fpsample {
         rows.extend(fpsample_rows(args, &cloud.xyz, &fps)?);
@@ -352,17 +290,9 @@ fn network(args: &NetworkArgs) -> Result<(), Box<dyn Error>> {
     let bounds = SceneBounds::RLBENCH;
     let full = episode.frames[0].point_cloud(&bounds)?;
     let cloud = full.select(&PointSampling::deterministic(args.points).sample(&full.xyz));
-    let xyz: Vec<f32> = cloud
-        .xyz
-        .iter()
-        .flat_map(|p| bounds.normalize(p.map(f64::from)))
-        .collect();
-    let rgb: Vec<f32> = cloud
-        .rgb
-        .iter()
-        .flatten()
-        .map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0)
-        .collect();
+    let xyz: Vec<f32> = cloud.xyz.iter().flat_map(|p| bounds.normalize(p.map(f64::from))).collect();
+    let rgb: Vec<f32> =
+        cloud.rgb.iter().flatten().map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0).collect();
     let proprio = [1.0, 0.04, 0.04, 1.0];
     let device = backend_device(&args.backend)?;
     println!(

@@ -50,7 +50,7 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         [b, n, 3] => [*b, *n],
         other => {
             return Err(
-                format!("{input_name}: `xyz` has shape {other:?}, expected [B, N, 3]").into(),
+                format!("{input_name}: `xyz` has shape {other:?}, expected [B, N, 3]").into()
             );
         }
     };

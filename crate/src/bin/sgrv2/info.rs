@@ -27,15 +27,19 @@ pub fn network_config(
     preset: &str,
     config: Option<&std::path::Path>,
 ) -> Result<SgrV2Config, Box<dyn Error>> {
-    match config {
+    let config: SgrV2Config = match config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-            Ok(serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?)
+            let config: SgrV2Config =
+                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+            config.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+            config
         }
         None => SgrV2Config::by_name(preset)
-            .ok_or_else(|| format!("--preset {preset}: not one of xl, l, b, s, tiny").into()),
-    }
+            .ok_or_else(|| format!("--preset {preset}: not one of xl, l, b, s, tiny"))?,
+    };
+    Ok(config)
 }
 
 /// The part of the network a state-dict name belongs to.
@@ -105,9 +109,8 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         let blocks = if stage == 0 {
             "Conv1d head".to_string()
         } else {
-            let radii: Vec<String> = (0..b.blocks[stage])
-                .map(|k| format!("{:.1}", b.block_radius(stage, k)))
-                .collect();
+            let radii: Vec<String> =
+                (0..b.blocks[stage]).map(|k| format!("{:.1}", b.block_radius(stage, k))).collect();
             format!(
                 "set abstraction + {} InvResMLP, radii [{}], {} neighbours",
                 b.blocks[stage] - 1,
@@ -130,9 +133,6 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     for (name, count, t) in &parts {
         println!("{name:<44} {count:>12} {t:>8}");
     }
-    println!(
-        "{:<44} {trainable:>12} {tensors:>8}",
-        "total (trainable; state-dict tensors)"
-    );
+    println!("{:<44} {trainable:>12} {tensors:>8}", "total (trainable; state-dict tensors)");
     Ok(())
 }

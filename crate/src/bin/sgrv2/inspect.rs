@@ -56,10 +56,7 @@ struct Report {
 fn report(episode: &Episode, frame: usize) -> Result<Report, Box<dyn Error>> {
     let bounds = SceneBounds::RLBENCH;
     let obs = episode.frames.get(frame).ok_or_else(|| {
-        format!(
-            "--frame {frame}: the episode has frames 0 to {}",
-            episode.frames.len() - 1
-        )
+        format!("--frame {frame}: the episode has frames 0 to {}", episode.frames.len() - 1)
     })?;
     let cameras: Vec<CameraReport> = obs
         .cameras
@@ -106,14 +103,8 @@ fn report(episode: &Episode, frame: usize) -> Result<Report, Box<dyn Error>> {
 
 fn print_text(r: &Report) {
     println!("episode    {}", r.episode);
-    let variation = r
-        .variation
-        .map(|v| format!(", variation {v}"))
-        .unwrap_or_default();
-    println!(
-        "task       {}{variation}",
-        r.task.as_deref().unwrap_or("(unknown)")
-    );
+    let variation = r.variation.map(|v| format!(", variation {v}")).unwrap_or_default();
+    println!("task       {}{variation}", r.task.as_deref().unwrap_or("(unknown)"));
     println!("frames     {}", r.frames);
     println!();
     println!(
@@ -144,11 +135,7 @@ fn print_text(r: &Report) {
     );
     println!();
     let frames: Vec<String> = r.keyframes.iter().map(|k| k.frame.to_string()).collect();
-    println!(
-        "keyframes  {} at frames [{}]",
-        r.keyframes.len(),
-        frames.join(", ")
-    );
+    println!("keyframes  {} at frames [{}]", r.keyframes.len(), frames.join(", "));
     println!(
         "{:>6}  {:<26} {:<36} {:<8} {:<10} bins (x y z)",
         "frame", "position (m)", "quaternion (x y z w)", "gripper", "collisions"
@@ -159,17 +146,10 @@ fn print_text(r: &Report) {
         println!(
             "{:>6}  {:<26} {:<36} {:<8} {:<10} {} {} {}",
             k.frame,
-            format!(
-                "{:.4} {:.4} {:.4}",
-                a.position[0], a.position[1], a.position[2]
-            ),
+            format!("{:.4} {:.4} {:.4}", a.position[0], a.position[1], a.position[2]),
             format!("{:.4} {:.4} {:.4} {:.4}", q[0], q[1], q[2], q[3]),
             if a.gripper_open { "open" } else { "closed" },
-            if a.ignore_collisions {
-                "ignore"
-            } else {
-                "avoid"
-            },
+            if a.ignore_collisions { "ignore" } else { "avoid" },
             k.rotation_bins.0[0],
             k.rotation_bins.0[1],
             k.rotation_bins.0[2],

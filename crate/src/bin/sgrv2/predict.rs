@@ -53,10 +53,7 @@ fn print_text(r: &Report) {
     let p = &r.prediction;
     let a = &p.action;
     let q = a.rotation.0;
-    println!(
-        "episode    {} frame {} (keyframe step {})",
-        r.episode, r.frame, r.step
-    );
+    println!("episode    {} frame {} (keyframe step {})", r.episode, r.frame, r.step);
     println!("points     {}", p.points.len());
     println!(
         "predicted  position {:.4} {:.4} {:.4} m, quaternion {:.4} {:.4} {:.4} {:.4} (bins {:?}), \
@@ -71,11 +68,7 @@ fn print_text(r: &Report) {
         p.rotation_bins.0,
         if a.gripper_open { "open" } else { "closed" },
         p.gripper_open_probability,
-        if a.ignore_collisions {
-            "ignored"
-        } else {
-            "avoided"
-        },
+        if a.ignore_collisions { "ignored" } else { "avoided" },
         p.ignore_collisions_probability,
     );
     if let Some(c) = &r.next_keyframe {
@@ -89,30 +82,18 @@ fn print_text(r: &Report) {
             c.keyframe,
             c.truth_bins.0,
             if t.gripper_open { "open" } else { "closed" },
-            if t.ignore_collisions {
-                "ignored"
-            } else {
-                "avoided"
-            },
+            if t.ignore_collisions { "ignored" } else { "avoided" },
         );
         println!(
             "error      position {:.1} cm, rotation {:.1} deg, gripper {}, collision {}",
             c.position_error_m * 100.0,
             c.rotation_error_deg,
             if c.gripper_correct { "right" } else { "wrong" },
-            if c.collision_correct {
-                "right"
-            } else {
-                "wrong"
-            },
+            if c.collision_correct { "right" } else { "wrong" },
         );
     }
-    let StageTimings {
-        crop_and_sampling_ms,
-        index_plan_ms,
-        network_ms,
-        decode_action_ms,
-    } = p.timings;
+    let StageTimings { crop_and_sampling_ms, index_plan_ms, network_ms, decode_action_ms } =
+        p.timings;
     println!(
         "timings    crop + sampling {crop_and_sampling_ms:.1} ms, FPS / ball query / 3-NN \
          {index_plan_ms:.1} ms, network {network_ms:.1} ms, decode {decode_action_ms:.2} ms"
@@ -125,23 +106,15 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let policy = Policy::load_dir(&args.model, &device)?;
     let episode = import_episode_dir(&args.episode)?;
     let obs = episode.frames.get(args.frame).ok_or_else(|| {
-        format!(
-            "--frame {}: the episode has frames 0 to {}",
-            args.frame,
-            episode.frames.len() - 1
-        )
+        format!("--frame {}: the episode has frames 0 to {}", args.frame, episode.frames.len() - 1)
     })?;
     let keyframes = discover_keyframes(&episode);
-    let step = args
-        .step
-        .unwrap_or_else(|| keyframes.iter().filter(|&&k| k <= args.frame).count());
+    let step = args.step.unwrap_or_else(|| keyframes.iter().filter(|&&k| k <= args.frame).count());
     let prediction = policy.predict(obs, step)?;
     let next_keyframe = keyframes.iter().find(|&&k| k > args.frame).map(|&k| {
         let truth = keyframe_action(&episode, k);
         let a = &prediction.action;
-        let d: f64 = (0..3)
-            .map(|i| (a.position[i] - truth.position[i]).powi(2))
-            .sum();
+        let d: f64 = (0..3).map(|i| (a.position[i] - truth.position[i]).powi(2)).sum();
         Comparison {
             keyframe: k,
             truth_bins: RotationBins::from_quaternion(&truth.rotation),
