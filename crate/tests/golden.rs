@@ -2,7 +2,8 @@
 //! authors' names, a synthetic table-top cloud, and the outputs of this crate's native forward. The
 //! wasm test (`wasm_network.rs`) runs the same forward in Chromium and compares with these outputs.
 //!
-//! Regenerate it with `SGRV2_WRITE_GOLDEN=1 cargo test --release -p sgrv2 --test golden`.
+//! Regenerate it with `SGRV2_WRITE_GOLDEN=1 cargo test --release -p sgrv2 --test golden`, then run
+//! the test once more without the variable (the comparison reads the file compiled in).
 
 #![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used)]
@@ -12,7 +13,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sgrv2::model::{NetworkInput, SgrV2Config};
 use sgrv2::tensor_file::{Array, TensorFile, output_arrays, write_floats};
-use sgrv2::weights::{load_weights, save_weights};
+use sgrv2::weights::save_weights;
+
+#[path = "common/golden.rs"]
+mod golden;
 
 const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/tiny_forward.safetensors");
 
@@ -68,25 +72,7 @@ fn native_forward_equals_the_golden_file() {
         }
         std::fs::write(GOLDEN, write_floats(&arrays).unwrap()).unwrap();
     }
-    let bytes = std::fs::read(GOLDEN).unwrap();
-    let file = TensorFile::parse(&bytes, GOLDEN).unwrap();
-    let get = |n: &str| file.floats(n, &[]).unwrap().unwrap();
-    let mut model = config.init(&device);
-    load_weights(&mut model, bytes.clone(), GOLDEN).unwrap();
-    let input = NetworkInput::from_arrays(
-        &config,
-        1,
-        &get("input.xyz").values,
-        &get("input.rgb").values,
-        &get("input.proprio").values,
-        None,
-        &device,
-    )
-    .unwrap();
-    for (name, ours) in output_arrays(&model.forward(&input)).unwrap() {
-        let want = get(&format!("output.{name}"));
-        let diff =
-            ours.values.iter().zip(&want.values).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    for (name, diff) in golden::golden_differences(&device) {
         assert!(diff <= 1e-6, "{name}: {diff:e}");
     }
 }
