@@ -6,12 +6,14 @@
 //! - [`data`]: episodes, observations and keyframe actions; the RLBench importer (from a directory or from
 //!   bytes in memory); keyframe discovery and the training samples it implies.
 //! - [`model`]: the SGRv2 network in burn, on whatever device it is given.
+//! - [`sim`]: the RLBench-style task suite: scenes, rendering, experts, closed-loop execution.
 //! - [`weights`]: safetensors under the authors' state-dict names.
 
 pub mod data;
 pub mod geometry;
 #[cfg(feature = "network")]
 pub mod model;
+pub mod sim;
 #[cfg(feature = "network")]
 pub mod tensor_file;
 #[cfg(feature = "network")]

@@ -1,4 +1,4 @@
-//! Episodes, observations and keyframe actions; reading RLBench episodes (from a directory natively, or
+//! Episodes, observations and keyframe actions; reading (and writing) RLBench episodes (from a directory natively, or
 //! from file bytes in memory as the web page has them); keyframe discovery; and the training samples a
 //! demonstration implies.
 
@@ -8,8 +8,10 @@ pub mod files;
 pub mod image;
 pub mod keyframes;
 pub mod low_dim;
+pub mod pickle_writer;
 pub mod point_cloud;
 pub mod rlbench;
+pub mod rlbench_writer;
 pub mod samples;
 pub mod sampling;
 

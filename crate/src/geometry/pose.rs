@@ -140,6 +140,14 @@ impl Pose {
         }
     }
 
+    /// The inverse transform.
+    pub fn inverse(&self) -> Self {
+        let [x, y, z, w] = self.rotation.normalized().0;
+        let rotation = Quaternion([-x, -y, -z, w]);
+        let p = rotation.rotate(self.position);
+        Self { position: p.map(|c| -c), rotation }
+    }
+
     /// This pose applied to a matrix in its frame: `self.to_matrix() * m`.
     pub fn transform_matrix(&self, m: &[[f64; 4]; 4]) -> [[f64; 4]; 4] {
         let a = Matrix4::from_fn(|r, c| self.to_matrix()[r][c]);
@@ -217,6 +225,9 @@ mod tests {
         for r in 0..4 {
             assert!(close(&m[r], &composed[r], 1e-12));
         }
+        let identity = p.compose(&p.inverse());
+        assert!(close(&identity.position, &[0.0; 3], 1e-12));
+        assert!(identity.rotation.angle_to(&Quaternion::IDENTITY) < 1e-9);
     }
 
     fn unit_quaternion() -> impl Strategy<Value = Quaternion> {

@@ -1,0 +1,122 @@
+//! Demonstrations: the expert's keyframes executed with the same kinematics as the closed loop,
+//! recorded as RLBench records them — intermediate frames along each motion (so demo augmentation has
+//! starts), the arm at rest (joint velocities 0) on arriving at a keyframe and moving (0.4) between,
+//! and a gripper change shown on the frame after the arrival. RLBench's keyframe heuristic then
+//! recovers exactly the expert's keyframes: a stop is a keyframe unless the gripper changes on the next
+//! frame (then that frame is), segments of at least 6 frames keep stops clear of the heuristic's
+//! 4-frame buffer, and the last frame ends the last motion.
+
+use super::env::{FrameSignals, observation};
+use super::motion::{actuate, move_to};
+use super::tasks::{Task, Waypoint, reset};
+use crate::data::{Episode, Observation};
+use crate::geometry::SceneBounds;
+use thiserror::Error;
+
+/// Joint speed recorded while the arm moves (above the heuristic's 0.1).
+const MOVING: f64 = 0.4;
+/// Fewest frames per motion.
+const MIN_FRAMES: usize = 6;
+/// Metres of motion per recorded frame.
+const METRES_PER_FRAME: f64 = 0.02;
+/// Radians of rotation per recorded frame.
+const RADIANS_PER_FRAME: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// A recorded demonstration.
+#[derive(Clone, Debug)]
+pub struct Demonstration {
+    /// The frames, as the importer would read them.
+    pub episode: Episode,
+    /// The frame of every expert keyframe.
+    pub keyframes: Vec<usize>,
+    /// The expert's keyframes.
+    pub waypoints: Vec<Waypoint>,
+    /// Whether the task was done at the end.
+    pub success: bool,
+}
+
+/// Why a demonstration could not be recorded.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DemoError {
+    /// The expert's motion was blocked (a bug in the expert or the scene).
+    #[error("{task} seed {seed}: the expert's keyframe {keyframe} cannot be reached: {reason}")]
+    Blocked {
+        /// The task.
+        task: String,
+        /// The seed.
+        seed: u64,
+        /// Which keyframe.
+        keyframe: usize,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// Records the expert of `task` on the scene of `seed`.
+pub fn demonstrate(task: &'static dyn Task, seed: u64) -> Result<Demonstration, DemoError> {
+    record_demonstration(task, seed, true)
+}
+
+/// Records the expert; with `render` false the frames carry the robot's signals but no camera views
+/// (what keyframe discovery reads, at a fraction of the cost).
+pub fn record_demonstration(
+    task: &'static dyn Task,
+    seed: u64,
+    render: bool,
+) -> Result<Demonstration, DemoError> {
+    let mut scene = reset(task, seed);
+    let waypoints = task.expert(&scene);
+    let name = format!("{} seed {seed}", task.name());
+    let mut frames: Vec<Observation> = Vec::new();
+    let record =
+        |scene: &super::scene::Scene, speed: f64, ignore: bool, frames: &mut Vec<Observation>| {
+            let label = format!("{name} frame {}", frames.len());
+            let signals = FrameSignals { joint_speed: speed, ignore_collisions: ignore };
+            frames.push(observation(task, scene, label, signals, render));
+        };
+    record(&scene, 0.0, false, &mut frames);
+    let mut keyframes = Vec::with_capacity(waypoints.len());
+    for (k, w) in waypoints.iter().enumerate() {
+        let start = scene.gripper.pose;
+        let d: f64 =
+            (0..3).map(|i| (w.pose.position[i] - start.position[i]).powi(2)).sum::<f64>().sqrt();
+        let angle = start.rotation.angle_to(&w.pose.rotation);
+        let n = MIN_FRAMES
+            .max((d / METRES_PER_FRAME).ceil() as usize)
+            .max((angle / RADIANS_PER_FRAME).ceil() as usize);
+        // Record a frame each time the motion passes the next n-th of its substeps.
+        let mut recorded = 0;
+        let mut pending: Vec<super::scene::Scene> = Vec::new();
+        move_to(&mut scene, &w.pose, w.ignore_collisions, &SceneBounds::RLBENCH, |s, k, total| {
+            while recorded < n && k * n >= (recorded + 1) * total {
+                recorded += 1;
+                pending.push(s.clone());
+            }
+        })
+        .map_err(|b| DemoError::Blocked {
+            task: task.name().into(),
+            seed,
+            keyframe: k,
+            reason: b.to_string(),
+        })?;
+        let last = pending.len();
+        for (i, s) in pending.iter().enumerate() {
+            let speed = if i + 1 == last { 0.0 } else { MOVING };
+            record(s, speed, w.ignore_collisions, &mut frames);
+        }
+        if w.gripper_open != scene.gripper.open {
+            actuate(&mut scene, w.gripper_open);
+            record(&scene, 0.0, w.ignore_collisions, &mut frames);
+        }
+        keyframes.push(frames.len() - 1);
+    }
+    let success = task.success(&scene);
+    let episode = Episode {
+        name,
+        task: Some(task.name().into()),
+        variation: Some(0),
+        frames,
+        warnings: Vec::new(),
+    };
+    Ok(Demonstration { episode, keyframes, waypoints, success })
+}

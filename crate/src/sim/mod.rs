@@ -1,0 +1,20 @@
+//! An RLBench-style task suite in pure Rust: scenes on the RLBench table seen by the standard 4-camera
+//! rig, a ray-casting renderer for RGB and metric depth, scripted experts whose demonstrations carry
+//! the signals RLBench's keyframe heuristic reads, kinematic keyframe execution with grasp / release /
+//! press / push / turn rules and success checks, and a closed-loop environment. Deterministic by seed;
+//! runs natively and in wasm.
+
+pub mod demo;
+pub mod env;
+pub mod motion;
+pub mod render;
+pub mod rig;
+pub mod robot;
+pub mod scene;
+pub mod shapes;
+pub mod sheet;
+pub mod tasks;
+
+pub use demo::{Demonstration, demonstrate};
+pub use env::{Env, StepResult};
+pub use tasks::{Task, Waypoint, all_tasks, task_by_name};
