@@ -78,6 +78,7 @@ fn random_keyframe_actions_rarely_succeed() {
                 }
             }
         }
+        println!("{}: {task_successes} of 100 random episodes succeed", task.name());
         assert!(
             task_successes < 5,
             "{}: {task_successes} of 100 random episodes succeed",

@@ -149,3 +149,41 @@ fn predict_runs_a_model_folder_on_a_real_episode() {
     assert!(err.starts_with("error: /nonexistent/config.json: "), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn generate_lists_tasks_and_writes_episodes_the_importer_reads() {
+    let out = sgrv2(&["generate", "--list"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let names: Vec<&str> = text.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    assert_eq!(names.len(), 8, "{text}");
+    assert!(names.contains(&"reach_target") && names.contains(&"turn_tap"));
+    let dir = std::env::temp_dir().join(format!("sgrv2-generate-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let out = sgrv2(&[
+        "generate",
+        "--task",
+        "push_button",
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--out",
+        d,
+        "--contact-sheet",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.join("push_button_contact_sheet.png").is_file());
+    assert!(dir.join("push_button/variation0/variation_descriptions.pkl").is_file());
+    let episode = dir.join("push_button/variation0/episodes/episode1");
+    let out = sgrv2(&["inspect", episode.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["task"], "push_button");
+    assert_eq!(v["keyframes"].as_array().unwrap().len(), 2);
+    let out = sgrv2(&["generate", "--task", "fly", "--out", d]);
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("--task fly: unknown; the tasks are reach_target")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -121,3 +121,22 @@ fn policy_predicts_from_a_real_observation() {
     assert!((p.weights_rotation.iter().sum::<f32>() - 1.0).abs() < 1e-4);
     assert!(p.timings.network_ms > 0.0);
 }
+
+#[wasm_bindgen_test]
+fn the_task_suite_runs_in_the_browser() {
+    use sgrv2::data::KeyframeAction;
+    use sgrv2::sim::{Env, task_by_name};
+    let task = task_by_name("stack_blocks").unwrap();
+    let mut env = Env::new(task, 3);
+    assert_eq!(env.observe().cameras.len(), 4);
+    let mut last = None;
+    for w in task.expert(env.scene()) {
+        last = Some(env.step(&KeyframeAction {
+            position: w.pose.position,
+            rotation: w.pose.rotation,
+            gripper_open: w.gripper_open,
+            ignore_collisions: w.ignore_collisions,
+        }));
+    }
+    assert!(last.unwrap().success);
+}

@@ -20,6 +20,52 @@ pub enum Bench {
     Preprocess(PreprocessArgs),
     /// Network latency per preset at batch 1: the index plan and the tensor forward, separately.
     Network(NetworkArgs),
+    /// The task suite: rendering one observation (4 cameras) and one closed-loop step, per task.
+    Suite(SuiteArgs),
+}
+
+/// Arguments of `sgrv2 bench suite`.
+#[derive(clap::Args)]
+pub struct SuiteArgs {
+    /// Timed repetitions (each on a fresh seed).
+    #[arg(long, default_value_t = 10)]
+    repeats: usize,
+}
+
+fn suite(args: &SuiteArgs) -> Result<(), Box<dyn Error>> {
+    use sgrv2::data::KeyframeAction;
+    use sgrv2::sim::{Env, all_tasks};
+    println!("task suite, {} repeats, medians (single thread)", args.repeats);
+    println!("{:<30} {:>16} {:>20}", "task", "observe ms", "first expert step ms");
+    for task in all_tasks() {
+        let mut render = Vec::new();
+        let mut step = Vec::new();
+        for seed in 0..args.repeats.max(1) as u64 {
+            let mut env = Env::new(task, seed);
+            let t = Instant::now();
+            let obs = env.observe();
+            render.push(t.elapsed().as_secs_f64());
+            let w = task.expert(env.scene())[0];
+            let action = KeyframeAction {
+                position: w.pose.position,
+                rotation: w.pose.rotation,
+                gripper_open: w.gripper_open,
+                ignore_collisions: w.ignore_collisions,
+            };
+            let t = Instant::now();
+            let result = env.step(&action);
+            step.push(t.elapsed().as_secs_f64());
+            if obs.cameras.len() != 4 || result.blocked.is_some() {
+                return Err(
+                    format!("{}: the expert's first step failed: {result:?}", task.name()).into()
+                );
+            }
+        }
+        let (r, _) = summary(&render);
+        let (s, _) = summary(&step);
+        println!("{:<30} {r:>16.2} {s:>20.2}", task.name());
+    }
+    Ok(())
 }
 
 /// Arguments of `sgrv2 bench network`.
@@ -333,5 +379,6 @@ pub fn run(bench: &Bench) -> Result<(), Box<dyn Error>> {
     match bench {
         Bench::Preprocess(args) => preprocess(args),
         Bench::Network(args) => network(args),
+        Bench::Suite(args) => suite(args),
     }
 }

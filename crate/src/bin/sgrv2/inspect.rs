@@ -18,6 +18,9 @@ pub struct Args {
     /// Print one JSON document instead of text.
     #[arg(long)]
     json: bool,
+    /// Also write a contact sheet PNG: the 4 cameras of frame 0 and of every keyframe.
+    #[arg(long)]
+    contact_sheet: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -164,6 +167,18 @@ fn print_text(r: &Report) {
 pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let episode = import_episode_dir(&args.episode)?;
     let r = report(&episode, args.frame)?;
+    if let Some(path) = &args.contact_sheet {
+        let mut rows = vec![0];
+        rows.extend(r.keyframes.iter().map(|k| k.frame));
+        let sheet = sgrv2::sim::sheet::contact_sheet(&episode, &rows, 2);
+        let png = sgrv2::data::rlbench_writer::encode_rgb_png(
+            sheet.width,
+            sheet.height,
+            &sheet.data,
+            "sheet",
+        )?;
+        std::fs::write(path, png).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

@@ -2,6 +2,7 @@
 
 mod bench;
 mod forward;
+mod generate;
 mod info;
 mod inspect;
 mod predict;
@@ -27,6 +28,8 @@ enum Command {
     Predict(predict::Args),
     /// The network on arrays from a safetensors file (parity checks against the authors' code).
     Forward(forward::Args),
+    /// Demonstrations of the task suite in RLBench's layout (`--list` for the tasks).
+    Generate(generate::Args),
     /// Benchmarks that print tables.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -39,6 +42,7 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(&args),
         Command::Predict(args) => predict::run(&args),
         Command::Forward(args) => forward::run(&args),
+        Command::Generate(args) => generate::run(&args),
         Command::Bench(b) => bench::run(&b),
     };
     match result {
