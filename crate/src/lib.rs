@@ -10,11 +10,15 @@
 //! - [`weights`]: safetensors under the authors' state-dict names.
 
 pub mod data;
+#[cfg(feature = "network")]
+pub mod eval;
 pub mod geometry;
 #[cfg(feature = "network")]
 pub mod model;
 pub mod sim;
 #[cfg(feature = "network")]
 pub mod tensor_file;
+#[cfg(all(feature = "network", not(target_arch = "wasm32")))]
+pub mod train;
 #[cfg(feature = "network")]
 pub mod weights;

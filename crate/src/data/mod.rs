@@ -22,6 +22,7 @@ pub use keyframes::discover_keyframes;
 pub use point_cloud::PointCloud;
 pub use rlbench::{EpisodeLocation, RLBENCH_CAMERAS, find_episodes, import_episode};
 pub use samples::{
-    EPISODE_LENGTH, TrainingSample, keyframe_action, proprioception, training_samples,
+    DEMO_AUGMENTATION_EVERY, EPISODE_LENGTH, TrainingSample, keyframe_action, proprioception,
+    training_samples,
 };
 pub use sampling::PointSampling;

@@ -217,6 +217,12 @@ impl Policy {
         })
     }
 
+    /// A policy around a network already built (trained, or loaded by other means).
+    pub fn from_model(model: SgrV2, config: PolicyConfig) -> Result<Self, ModelError> {
+        config.validate()?;
+        Ok(Self { model, config, load_report: None, device: Device::flex() })
+    }
+
     /// A policy from a model folder's `config.json` text and `model.safetensors` bytes.
     pub fn from_bytes(
         config_json: &str,

@@ -1,11 +1,13 @@
 //! The `sgrv2` command line: inspect RLBench episodes, describe and run the network, benchmark.
 
 mod bench;
+mod eval;
 mod forward;
 mod generate;
 mod info;
 mod inspect;
 mod predict;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +32,10 @@ enum Command {
     Forward(forward::Args),
     /// Demonstrations of the task suite in RLBench's layout (`--list` for the tasks).
     Generate(generate::Args),
+    /// Trains a policy with the authors' recipe.
+    Train(train::Args),
+    /// Evaluates a policy on a suite task: closed-loop success and offline errors.
+    Eval(eval::Args),
     /// Benchmarks that print tables.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -43,6 +49,8 @@ fn main() -> ExitCode {
         Command::Predict(args) => predict::run(&args),
         Command::Forward(args) => forward::run(&args),
         Command::Generate(args) => generate::run(&args),
+        Command::Train(args) => train::run(&args),
+        Command::Eval(args) => eval::run(&args),
         Command::Bench(b) => bench::run(&b),
     };
     match result {

@@ -1,0 +1,201 @@
+//! `sgrv2 train`: trains a policy on demonstrations of a suite task (generated from seeds) or on an
+//! RLBench-layout dataset folder, with the authors' recipe; progress bar, JSON-lines log,
+//! checkpoints, `--resume`, a loss-curve picture, and the policy folder `<out>/model/` at the end.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
+use sgrv2::model::{PolicyConfig, SgrV2Config};
+use sgrv2::sim::{demonstrate, task_by_name};
+use sgrv2::train::plot::{Series, line_chart, smooth};
+use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train};
+use std::error::Error;
+use std::path::{Path, PathBuf};
+
+/// The ablations of the paper's Table 3.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Ablation {
+    /// Full SGRv2.
+    None,
+    /// One prediction from the encoder's global feature.
+    NoDecoder,
+    /// Points predict absolute positions.
+    AbsolutePosition,
+    /// Uniform point weights.
+    UniformWeights,
+    /// No dense supervision.
+    NoDense,
+}
+
+/// Arguments of `sgrv2 train`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A suite task to generate demonstrations of (see `sgrv2 generate --list`).
+    #[arg(long, conflicts_with = "data")]
+    task: Option<String>,
+    /// An RLBench-layout dataset folder (every episode under it is used) instead of `--task`.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Demonstrations generated for `--task`.
+    #[arg(long, default_value_t = 5)]
+    demos: u64,
+    /// Seed of the first generated demonstration (demonstration k uses demo-seed + k).
+    #[arg(long, default_value_t = 0)]
+    demo_seed: u64,
+    /// Network preset: `tiny` (trains on 2 cores), `s`, `b`, `l`, `xl` (the authors').
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+    /// Ablation of the paper's Table 3.
+    #[arg(long, value_enum, default_value_t = Ablation::None)]
+    ablation: Ablation,
+    /// Optimizer steps (authors: 20,000).
+    #[arg(long)]
+    steps: Option<usize>,
+    /// Batch size (authors: 16).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Peak learning rate (authors: 0.003).
+    #[arg(long)]
+    lr: Option<f64>,
+    /// Warm-up steps (authors: 200).
+    #[arg(long)]
+    warmup: Option<usize>,
+    /// Steps between checkpoints (authors: 800).
+    #[arg(long)]
+    checkpoint_every: Option<usize>,
+    /// Points the network sees (default: the preset's).
+    #[arg(long)]
+    points: Option<usize>,
+    /// Seed of the weights and the data order.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Without the SE(3) perturbation and colour drop.
+    #[arg(long)]
+    no_augmentation: bool,
+    /// Without demo augmentation (only frame 0 starts).
+    #[arg(long)]
+    no_demo_augmentation: bool,
+    /// The run folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue the run in `--out` from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+}
+
+/// The training configuration these arguments describe: the authors' recipe with the overrides.
+pub fn train_config(args: &Args) -> Result<TrainConfig, Box<dyn Error>> {
+    let mut network = SgrV2Config::by_name(&args.preset)
+        .ok_or_else(|| format!("--preset {}: not one of xl, l, b, s, tiny", args.preset))?;
+    if let Some(points) = args.points {
+        network.num_points = points;
+    }
+    match args.ablation {
+        Ablation::NoDecoder => network.ablation.no_decoder = true,
+        Ablation::AbsolutePosition => network.ablation.absolute_position = true,
+        Ablation::UniformWeights => network.ablation.uniform_weights = true,
+        Ablation::None | Ablation::NoDense => {}
+    }
+    let mut config = TrainConfig::authors(PolicyConfig::new(network));
+    config.dense = args.ablation != Ablation::NoDense;
+    config.seed = args.seed;
+    config.demo_augmentation = !args.no_demo_augmentation;
+    if args.no_augmentation {
+        config.augmentation = Augmentation::none();
+    }
+    config.steps = args.steps.unwrap_or(config.steps);
+    config.batch = args.batch.unwrap_or(config.batch);
+    config.lr = args.lr.unwrap_or(config.lr);
+    config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
+    config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
+    config.policy.validate()?;
+    Ok(config)
+}
+
+/// The demonstrations these arguments name.
+pub fn demonstrations(
+    task: Option<&str>,
+    data: Option<&Path>,
+    demos: u64,
+    seed: u64,
+) -> Result<Vec<Episode>, Box<dyn Error>> {
+    match (task, data) {
+        (Some(name), None) => {
+            let task = task_by_name(name)
+                .ok_or_else(|| format!("--task {name}: unknown (see sgrv2 generate --list)"))?;
+            (0..demos).map(|k| Ok(demonstrate(task, seed + k)?.episode)).collect()
+        }
+        (None, Some(dir)) => {
+            let files = FileMap::from_dir(dir)?;
+            let found = find_episodes(&files);
+            if found.is_empty() {
+                return Err(
+                    format!("{}: no RLBench episode below this folder", dir.display()).into()
+                );
+            }
+            Ok(found.iter().map(|at| import_episode(&files, at)).collect::<Result<_, _>>()?)
+        }
+        _ => Err("give --task (a suite task) or --data (a dataset folder)".into()),
+    }
+}
+
+/// The loss curves of a log as an SVG chart.
+pub fn loss_curve(log: &[StepLog], title: &str) -> String {
+    let window = (log.len() / 50).max(1);
+    let term = |name: &str, f: fn(&StepLog) -> f64| Series {
+        name: name.into(),
+        points: smooth(&log.iter().map(|l| (l.step as f64, f(l))).collect::<Vec<_>>(), window),
+    };
+    let series = [
+        term("total", |l| l.total),
+        term("translation", |l| l.translation),
+        term("rotation", |l| l.rotation),
+        term("gripper", |l| l.gripper),
+        term("collision", |l| l.collision),
+        term("dense translation", |l| l.dense_translation),
+        term("dense others", |l| l.dense_others),
+    ];
+    let shown: Vec<Series> =
+        series.into_iter().filter(|s| s.points.iter().any(|p| p.1 > 0.0)).collect();
+    line_chart(title, "step", "loss (moving average)", &shown, true)
+}
+
+/// Runs `sgrv2 train`.
+pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+    let config = train_config(args)?;
+    let episodes =
+        demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;
+    let set = TrainingSet::new(episodes, config.demo_augmentation, config.policy.bounds);
+    eprintln!(
+        "training {} ({} parameters) on {} samples from {} demonstrations: {} steps of batch {}",
+        config.policy.network.name,
+        config.policy.network.init(&burn::prelude::Device::flex()).trainable_params(),
+        set.len(),
+        set.episodes().len(),
+        config.steps,
+        config.batch
+    );
+    let bar = ProgressBar::new(config.steps as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} steps, {per_sec}, ETA {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let trained = train(&config, &set, &args.out, args.resume, |line| {
+        bar.set_position(line.step as u64 + 1);
+        bar.set_message(format!(
+            "loss {:.3} (translation {:.3}, rotation {:.3}, gripper {:.3}, collision {:.3})",
+            line.total, line.translation, line.rotation, line.gripper, line.collision
+        ));
+    })?;
+    bar.finish();
+    let title =
+        format!("{} ({})", args.task.as_deref().unwrap_or("dataset"), config.policy.network.name);
+    std::fs::write(args.out.join("loss_curve.svg"), loss_curve(&trained.log, &title))?;
+    let steps = config.steps.saturating_sub(trained.log.first().map_or(0, |l| l.step));
+    println!(
+        "trained {steps} steps in {:.0} s ({:.2} steps/s); policy in {}",
+        trained.seconds,
+        steps as f64 / trained.seconds.max(1e-9),
+        args.out.join("model").display()
+    );
+    Ok(())
+}

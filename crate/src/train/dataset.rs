@@ -1,0 +1,132 @@
+//! Training examples from demonstrations: every (observation, proprioception) -> keyframe sample of
+//! the episodes (with demo augmentation, every 10th frame is also a start), turned into the network's
+//! input — the fused cloud perturbed about the keyframe, cropped, down-sampled by FPS and a random
+//! subset, normalized — and its targets.
+
+use super::augment::{Augmentation, Perturbation};
+use crate::data::{
+    DEMO_AUGMENTATION_EVERY, DataError, Episode, PointSampling, TrainingSample, discover_keyframes,
+    training_samples,
+};
+use crate::geometry::{RotationBins, SceneBounds};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// One example: the network's input arrays and the targets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Example {
+    /// `[N, 3]` positions, normalized.
+    pub xyz: Vec<f32>,
+    /// `[N, 3]` colours in `[-1, 1]` (0 when dropped).
+    pub rgb: Vec<f32>,
+    /// `[4]` proprioception.
+    pub proprio: [f32; 4],
+    /// Target position, normalized.
+    pub translation: [f32; 3],
+    /// Target rotation bins.
+    pub bins: [u8; 3],
+    /// 1 = open.
+    pub gripper: u8,
+    /// 1 = ignore collisions.
+    pub collision: u8,
+}
+
+/// The demonstrations and the samples they imply.
+pub struct TrainingSet {
+    episodes: Vec<Episode>,
+    samples: Vec<(usize, TrainingSample)>,
+    /// The workspace.
+    pub bounds: SceneBounds,
+}
+
+impl TrainingSet {
+    /// The samples of `episodes` (keyframes by RLBench's heuristic), with demo augmentation when asked.
+    pub fn new(episodes: Vec<Episode>, demo_augmentation: bool, bounds: SceneBounds) -> Self {
+        let every = demo_augmentation.then_some(DEMO_AUGMENTATION_EVERY);
+        let samples = episodes
+            .iter()
+            .enumerate()
+            .flat_map(|(e, episode)| {
+                let keyframes = discover_keyframes(episode);
+                training_samples(episode, &keyframes, every).into_iter().map(move |s| (e, s))
+            })
+            .collect();
+        Self { episodes, samples, bounds }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The samples, with the index of their episode.
+    pub fn samples(&self) -> &[(usize, TrainingSample)] {
+        &self.samples
+    }
+
+    /// The episodes.
+    pub fn episodes(&self) -> &[Episode] {
+        &self.episodes
+    }
+
+    /// Builds sample `i` with `augmentation` and `sampling` (its seed is ignored: `rng` draws).
+    pub fn example(
+        &self,
+        i: usize,
+        augmentation: &Augmentation,
+        sampling: &PointSampling,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Example, DataError> {
+        let (e, sample) = &self.samples[i];
+        let obs = &self.episodes[*e].frames[sample.frame];
+        let everything = SceneBounds { min: [f64::NEG_INFINITY; 3], max: [f64::INFINITY; 3] };
+        let all: Vec<usize> = (0..obs.cameras.len()).collect();
+        let cloud = obs.camera_points(&all, &everything);
+        let perturbation = Perturbation::draw(augmentation, &sample.action, &self.bounds, rng);
+        let action = perturbation.apply_action(&sample.action);
+        let mut xyz = Vec::with_capacity(cloud.len());
+        let mut colours = Vec::with_capacity(cloud.len());
+        for (p, c) in cloud.xyz.iter().zip(&cloud.rgb) {
+            let moved = perturbation.apply(p.map(f64::from));
+            if self.bounds.contains(moved) {
+                xyz.push(moved.map(|x| x as f32));
+                colours.push(*c);
+            }
+        }
+        if xyz.is_empty() {
+            return Err(DataError::EmptyCloud {
+                source_name: obs.label.clone(),
+                min: self.bounds.min,
+                max: self.bounds.max,
+                total: cloud.len(),
+            });
+        }
+        let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
+        let chosen = seeded.sample(&xyz);
+        let drop_colour =
+            augmentation.colour_drop > 0.0 && rng.random_bool(augmentation.colour_drop);
+        let xyz_n: Vec<f32> = chosen
+            .iter()
+            .flat_map(|&k| self.bounds.normalize(xyz[k as usize].map(f64::from)))
+            .collect();
+        let rgb: Vec<f32> = chosen
+            .iter()
+            .flat_map(|&k| colours[k as usize])
+            .map(|c| if drop_colour { 0.0 } else { f32::from(c) / 255.0 * 2.0 - 1.0 })
+            .collect();
+        Ok(Example {
+            xyz: xyz_n,
+            rgb,
+            proprio: sample.proprio,
+            translation: self.bounds.normalize(action.position),
+            bins: RotationBins::from_quaternion(&action.rotation).0,
+            gripper: u8::from(action.gripper_open),
+            collision: u8::from(action.ignore_collisions),
+        })
+    }
+}

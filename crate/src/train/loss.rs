@@ -1,0 +1,121 @@
+//! The training loss of SGRv2's keyframe control: `300 * L1(translation)` plus cross-entropies of the
+//! aggregated rotation (x, y, z), gripper and collision probabilities (`-log(max(p_gt, 1e-7))`), and
+//! with dense supervision the same terms per point, weighted by `softmax(-d_i / 0.1)` (translation) and
+//! `softmax(-d_i / 0.3)` (the rest), `d_i` being the distance from point i's predicted target to the
+//! truth in normalized units.
+
+use crate::model::SgrV2Output;
+use burn::prelude::*;
+use burn::tensor::activation::softmax;
+
+/// The weight of the translation term.
+pub const TRANSLATION_WEIGHT: f64 = 300.0;
+/// Probabilities are clamped to this before the log.
+const EPSILON: f64 = 1e-7;
+/// Temperature of the dense translation weights.
+pub const DENSE_TEMPERATURE_TRANSLATION: f64 = 0.1;
+/// Temperature of the dense rotation / gripper / collision weights.
+pub const DENSE_TEMPERATURE_OTHERS: f64 = 0.3;
+
+/// The targets of a batch.
+#[derive(Clone, Debug)]
+pub struct Targets {
+    /// `[B, 3]` normalized positions.
+    pub translation: Tensor<2>,
+    /// `[B, 3]` rotation bins.
+    pub bins: Tensor<2, Int>,
+    /// `[B]` 1 = open.
+    pub gripper: Tensor<1, Int>,
+    /// `[B]` 1 = ignore collisions.
+    pub collision: Tensor<1, Int>,
+}
+
+/// The loss and its terms (each a scalar tensor of shape `[1]`).
+#[derive(Clone, Debug)]
+pub struct Loss {
+    /// The sum of all terms.
+    pub total: Tensor<1>,
+    /// `300 * L1` of the aggregated translation.
+    pub translation: Tensor<1>,
+    /// Cross-entropy of the aggregated rotation, summed over the three axes.
+    pub rotation: Tensor<1>,
+    /// Cross-entropy of the aggregated gripper state.
+    pub gripper: Tensor<1>,
+    /// Cross-entropy of the aggregated collision flag.
+    pub collision: Tensor<1>,
+    /// The dense translation term (zero without dense supervision).
+    pub dense_translation: Tensor<1>,
+    /// The dense rotation + gripper + collision term.
+    pub dense_others: Tensor<1>,
+}
+
+/// `-log(max(p, 1e-7))`.
+fn nll(p: Tensor<2>) -> Tensor<2> {
+    p.clamp_min(EPSILON).log().neg()
+}
+
+/// Cross-entropy of aggregated probabilities, mean over the batch.
+///
+/// # Shapes
+/// `probs: [B, C]`, `target: [B]` -> `[1]`.
+fn aggregated_ce(probs: Tensor<2>, target: Tensor<1, Int>) -> Tensor<1> {
+    let [b] = target.dims();
+    nll(probs.gather(1, target.reshape([b, 1]))).mean()
+}
+
+/// Per-point probability of the true class of one logit group.
+///
+/// # Shapes
+/// `logits: [B, N, C]`, `target: [B]` -> `[B, N]`.
+fn point_nll(logits: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
+    let [b, n, _] = logits.dims();
+    let index = target.reshape([b, 1, 1]).expand([b, n, 1]);
+    nll(softmax(logits, 2).gather(2, index).reshape([b, n]))
+}
+
+/// The loss of `out` against `targets`; `dense` adds the per-point terms.
+///
+/// # Shapes
+/// `out` of a batch of `B` clouds of `N` points; targets as [`Targets`] -> scalars `[1]`.
+pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: bool) -> Loss {
+    let [b, n, _] = out.point_targets.dims();
+    let translation =
+        (out.translation.clone() - targets.translation.clone()).abs().mean() * TRANSLATION_WEIGHT;
+    let rotation = (0..3)
+        .map(|a| {
+            let probs = out.rotation_probs.clone().narrow(1, a, 1).reshape([b, bins]);
+            aggregated_ce(probs, targets.bins.clone().narrow(1, a, 1).reshape([b]))
+        })
+        .reduce(|x, y| x + y)
+        .unwrap_or_else(|| Tensor::zeros([1], &out.translation.device()));
+    let gripper = aggregated_ce(out.gripper_probs.clone(), targets.gripper.clone());
+    let collision = aggregated_ce(out.collision_probs.clone(), targets.collision.clone());
+    let (dense_translation, dense_others) = if dense {
+        let truth = targets.translation.clone().reshape([b, 1, 3]);
+        let error = out.point_targets.clone() - truth; // [B, N, 3]
+        let distance = error.clone().powf_scalar(2.0).sum_dim(2).sqrt().reshape([b, n]).detach();
+        let w_t = softmax(distance.clone().neg() / DENSE_TEMPERATURE_TRANSLATION, 1);
+        let w_o = softmax(distance.neg() / DENSE_TEMPERATURE_OTHERS, 1);
+        let l1 = error.abs().mean_dim(2).reshape([b, n]); // [B, N]
+        let dense_t = (l1 * w_t).sum_dim(1).mean() * TRANSLATION_WEIGHT;
+        let logits = &out.point_logits;
+        let group = |start: usize, len: usize| logits.clone().narrow(2, start, len);
+        let mut per_point = point_nll(group(3 * bins, 2), targets.gripper.clone())
+            + point_nll(group(3 * bins + 2, 2), targets.collision.clone());
+        for a in 0..3 {
+            let axis = targets.bins.clone().narrow(1, a, 1).reshape([b]);
+            per_point = per_point + point_nll(group(a * bins, bins), axis);
+        }
+        (dense_t, (per_point * w_o).sum_dim(1).mean())
+    } else {
+        let zero = Tensor::zeros([1], &out.translation.device());
+        (zero.clone(), zero)
+    };
+    let total = translation.clone()
+        + rotation.clone()
+        + gripper.clone()
+        + collision.clone()
+        + dense_translation.clone()
+        + dense_others.clone();
+    Loss { total, translation, rotation, gripper, collision, dense_translation, dense_others }
+}
