@@ -118,7 +118,15 @@ pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
         .with_to_adapter(BurnToPyTorchAdapter)
         .skip_enum_variants(true);
     model.save_into(&mut store).map_err(|e| error(e.to_string()))?;
-    store.get_bytes().map_err(|e| error(e.to_string()))
+    let bytes = store.get_bytes().map_err(|e| error(e.to_string()))?;
+    canonical(&bytes).map_err(|e| error(e.to_string()))
+}
+
+/// The same tensors re-serialized without burn's metadata, whose keys come out in a different
+/// order on every save; so equal weights give equal files (and sha256 sums).
+fn canonical(bytes: &[u8]) -> Result<Vec<u8>, safetensors::SafeTensorError> {
+    let parsed = safetensors::SafeTensors::deserialize(bytes)?;
+    safetensors::serialize(parsed.tensors(), None)
 }
 
 /// Loads weights from a safetensors file.

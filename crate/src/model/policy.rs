@@ -217,10 +217,14 @@ impl Policy {
         })
     }
 
-    /// A policy around a network already built (trained, or loaded by other means).
-    pub fn from_model(model: SgrV2, config: PolicyConfig) -> Result<Self, ModelError> {
+    /// A policy around a network already built (trained, or loaded by other means) on `device`.
+    pub fn from_model(
+        model: SgrV2,
+        config: PolicyConfig,
+        device: &Device,
+    ) -> Result<Self, ModelError> {
         config.validate()?;
-        Ok(Self { model, config, load_report: None, device: Device::flex() })
+        Ok(Self { model, config, load_report: None, device: device.clone() })
     }
 
     /// A policy from a model folder's `config.json` text and `model.safetensors` bytes.

@@ -8,7 +8,7 @@ use super::dataset::{Example, TrainingSet};
 use super::loss::{Targets, loss};
 use crate::data::PointSampling;
 use crate::model::{ModelError, NetworkInput, Policy, PolicyConfig, SgrV2};
-use crate::weights::save_weights_file;
+use crate::weights::{load_weights_file, save_weights_file};
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
@@ -231,8 +231,20 @@ fn save_checkpoint(
 
 /// Trains on `set` and writes the run to `run`: `train_config.json`, `log.jsonl`, checkpoints, and the
 /// policy folder `model/`. With `resume`, continues from the run's last checkpoint. `on_step` sees
-/// every step's log line.
+/// every step's log line. Runs on flex, the backend chosen by measurement (see the README).
 pub fn train(
+    config: &TrainConfig,
+    set: &TrainingSet,
+    run: &Path,
+    resume: bool,
+    on_step: impl FnMut(&StepLog),
+) -> Result<TrainedRun, TrainError> {
+    train_on(&Device::flex(), config, set, run, resume, on_step)
+}
+
+/// [`train`] on autodiff over `backend` (a CPU device; `sgrv2 bench train` compares them).
+pub fn train_on(
+    backend: &Device,
     config: &TrainConfig,
     set: &TrainingSet,
     run: &Path,
@@ -246,7 +258,7 @@ pub fn train(
     std::fs::create_dir_all(run).map_err(|e| io(run, e))?;
     let config_json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
     std::fs::write(run.join("train_config.json"), config_json).map_err(|e| io(run, e))?;
-    let device = Device::flex().autodiff();
+    let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init(&device);
     let mut optim =
@@ -259,6 +271,9 @@ pub fn train(
         let dir = checkpoint_dir(run, step);
         let record = ModuleRecord::load(dir.join("model.bpk")).map_err(|e| io(&dir, e))?;
         model = model.try_load_record(record).map_err(|e| io(&dir, e))?;
+        // NOTE: the record restores the parameters but not BatchNorm's running statistics; those come
+        // from the checkpoint's weights file, so a resumed run equals an uninterrupted one.
+        load_weights_file(&mut model, &dir.join("model.safetensors"))?;
         optim = optim.load(dir.join("optimizer.bpk")).map_err(|e| io(&dir, e))?;
         let text = std::fs::read_to_string(dir.join("state.json")).map_err(|e| io(&dir, e))?;
         let state: CheckpointState = serde_json::from_str(&text).map_err(|e| io(&dir, e))?;
@@ -315,7 +330,7 @@ pub fn train(
         }
     }
     let inference = model.valid();
-    let policy = Policy::from_model(inference, config.policy.clone())?;
+    let policy = Policy::from_model(inference, config.policy.clone(), backend)?;
     policy.save_dir(&run.join("model"))?;
     Ok(TrainedRun { policy, log, seconds: started.elapsed().as_secs_f64() })
 }

@@ -7,6 +7,8 @@ mod generate;
 mod info;
 mod inspect;
 mod predict;
+mod ship;
+mod study;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +38,11 @@ enum Command {
     Train(train::Args),
     /// Evaluates a policy on a suite task: closed-loop success and offline errors.
     Eval(eval::Args),
+    /// Trains (or finishes) a suite task's shipped model, evaluates it and writes `models/<task>/`.
+    Ship(ship::Args),
+    /// The paper's experiments on the suite: `ablations` (Table 3) and `demos` (sample efficiency).
+    #[command(subcommand)]
+    Study(study::Study),
     /// Benchmarks that print tables.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -51,6 +58,8 @@ fn main() -> ExitCode {
         Command::Generate(args) => generate::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Ship(args) => ship::run(&args),
+        Command::Study(s) => study::run(&s),
         Command::Bench(b) => bench::run(&b),
     };
     match result {

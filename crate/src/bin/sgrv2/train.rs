@@ -82,6 +82,47 @@ pub struct Args {
     resume: bool,
 }
 
+/// The settings of the shipped models (`models/<task>/`): `tiny` on 5 demonstrations (seeds 0-4),
+/// 1,500 steps of batch 8 — what these 2-core machines train in about 10 minutes — with a checkpoint
+/// every 60 steps, so that the last 5 span the last fifth of the run as the authors' do (every 800 of
+/// 20,000).
+pub fn shipped(task: &str, out: PathBuf, resume: bool) -> Args {
+    Args {
+        task: Some(task.into()),
+        data: None,
+        demos: 5,
+        demo_seed: 0,
+        preset: "tiny".into(),
+        ablation: Ablation::None,
+        steps: Some(1500),
+        batch: Some(8),
+        lr: None,
+        warmup: None,
+        checkpoint_every: Some(60),
+        points: None,
+        seed: 0,
+        no_augmentation: false,
+        no_demo_augmentation: false,
+        out,
+        resume,
+    }
+}
+
+/// The arguments of `sgrv2 train` that [`shipped`] stands for.
+pub fn shipped_argv(task: &str, out: &Path) -> Vec<String> {
+    let fixed = "--demos 5 --demo-seed 0 --preset tiny --steps 1500 --batch 8 --checkpoint-every 60 \
+                 --seed 0";
+    let mut argv = vec!["train".to_string(), "--task".into(), task.into()];
+    argv.extend(fixed.split_whitespace().map(String::from));
+    argv.extend(["--out".into(), out.display().to_string()]);
+    argv
+}
+
+/// The command line that [`shipped`] stands for.
+pub fn shipped_command(task: &str, out: &Path) -> String {
+    format!("sgrv2 {}", shipped_argv(task, out).join(" "))
+}
+
 /// The training configuration these arguments describe: the authors' recipe with the overrides.
 pub fn train_config(args: &Args) -> Result<TrainConfig, Box<dyn Error>> {
     let mut network = SgrV2Config::by_name(&args.preset)

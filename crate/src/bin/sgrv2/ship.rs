@@ -1,0 +1,201 @@
+//! `sgrv2 ship --task T`: trains a suite task's model with the shipped settings (or finishes the run
+//! already in `runs/T`), evaluates it — closed loop on 50 fresh seeds, the paper's mean over the last 5
+//! checkpoints, offline errors on held-out demonstrations — and writes `models/T/`: `config.json`,
+//! `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
+
+use crate::eval::{Report, evaluate};
+use crate::train;
+use burn::prelude::Device;
+use sgrv2::model::Policy;
+use sgrv2::sim::task_by_name;
+use sgrv2::train::StepLog;
+use sgrv2::train::trainer::{checkpoint_dir, checkpoints};
+use sha2::{Digest, Sha256};
+use std::error::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `sgrv2 ship`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The suite task.
+    #[arg(long)]
+    task: String,
+    /// Where runs live (the run is `<runs>/<task>`).
+    #[arg(long, default_value = "runs")]
+    runs: PathBuf,
+    /// Where models live (the model is `<models>/<task>`).
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+    /// Closed-loop episodes (fresh seeds from 100,000).
+    #[arg(long, default_value_t = 50)]
+    episodes: u64,
+    /// Held-out demonstrations for the offline errors (seeds from 200,000).
+    #[arg(long, default_value_t = 5)]
+    heldout: u64,
+}
+
+/// What `evaluate` reports of the shipped model and of the last 5 checkpoints.
+#[derive(serde::Serialize)]
+struct ShippedEval {
+    /// The shipped (final) model.
+    model: Report,
+    /// The paper's protocol: the last 5 checkpoints.
+    last_5_checkpoints: Report,
+}
+
+fn sha256(path: &Path) -> Result<String, Box<dyn Error>> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The run's log and its wall time (the sum over resumed segments).
+fn read_log(run: &Path) -> Result<(Vec<StepLog>, f64), Box<dyn Error>> {
+    let path = run.join("log.jsonl");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let log: Vec<StepLog> = text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
+    let mut wall = 0.0;
+    let mut previous = 0.0;
+    for line in &log {
+        if line.seconds < previous {
+            wall += previous;
+        }
+        previous = line.seconds;
+    }
+    Ok((log, wall + previous))
+}
+
+fn copy(from: &Path, to: &Path) -> Result<(), Box<dyn Error>> {
+    std::fs::copy(from, to).map_err(|e| format!("{} -> {}: {e}", from.display(), to.display()))?;
+    Ok(())
+}
+
+/// The card of a shipped model.
+fn card(
+    task: &str,
+    run: &Path,
+    log: &[StepLog],
+    wall: f64,
+    eval: &ShippedEval,
+    heldout: u64,
+    hashes: &[(&str, String)],
+) -> Result<String, Box<dyn Error>> {
+    let config = std::fs::read_to_string(run.join("train_config.json"))?;
+    let config: sgrv2::train::TrainConfig = serde_json::from_str(&config)?;
+    let description = task_by_name(task).map_or("", |t| t.description());
+    let (m, last) = (&eval.model, &eval.last_5_checkpoints);
+    let offline = &m.policies[0].offline;
+    let mut s = String::new();
+    writeln!(s, "# {task}: SGRv2 `{}` trained on 5 demonstrations\n", config.policy.network.name)?;
+    writeln!(s, "Task: {description}.\n")?;
+    writeln!(s, "| | |\n|---|---|")?;
+    writeln!(s, "| training data | suite demonstrations, seeds 0, 1, 2, 3, 4 |")?;
+    writeln!(
+        s,
+        "| recipe | {} steps of batch {}, {} points, AdamW lr {} (warm-up {}, cosine), weight decay {}, \
+         dense supervision {}, demo augmentation {}, seed {} |",
+        config.steps,
+        config.batch,
+        config.policy.sampling.points,
+        config.lr,
+        config.warmup,
+        config.weight_decay,
+        if config.dense { "on" } else { "off" },
+        if config.demo_augmentation { "on" } else { "off" },
+        config.seed
+    )?;
+    writeln!(
+        s,
+        "| wall time | {wall:.0} s on this 2-core machine ({:.2} steps/s) |",
+        log.len() as f64 / wall.max(1e-9)
+    )?;
+    let n = m.policies[0].closed_loop.episodes.len();
+    writeln!(
+        s,
+        "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds (100000-{}) |",
+        100.0 * m.success_rate,
+        100.0 * m.success_spread,
+        100_000 + n as u64 - 1
+    )?;
+    writeln!(
+        s,
+        "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints) |",
+        100.0 * last.success_rate,
+        100.0 * last.success_spread,
+        last.policies.len()
+    )?;
+    writeln!(s, "| random actions | 0 of 100 episodes (the suite's test) |")?;
+    for (file, hash) in hashes {
+        writeln!(s, "| sha256 of `{file}` | `{hash}` |")?;
+    }
+    writeln!(s, "\n## Offline errors on {heldout} held-out demonstrations (seeds from 200000)\n")?;
+    writeln!(s, "| keyframe | samples | position (cm) | rotation (deg) | gripper | collision |")?;
+    writeln!(s, "|---|---|---|---|---|---|")?;
+    let row = |name: String, k: &sgrv2::eval::KeyframeMetrics| {
+        format!(
+            "| {name} | {} | {:.2} | {:.1} | {:.0} % | {:.0} % |",
+            k.count,
+            100.0 * k.position_error_m,
+            k.rotation_error_deg,
+            100.0 * k.gripper_accuracy,
+            100.0 * k.collision_accuracy
+        )
+    };
+    for (i, k) in offline.per_keyframe.iter().enumerate() {
+        writeln!(s, "{}", row(i.to_string(), k))?;
+    }
+    writeln!(s, "{}", row("all".into(), &offline.overall))?;
+    writeln!(s, "\n![loss curve](loss_curve.svg)\n")?;
+    writeln!(
+        s,
+        "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task}\n```\n"
+    )?;
+    writeln!(
+        s,
+        "which runs `{}`, then `sgrv2 eval` on the final model and on `--run runs/{task} --last 5`.",
+        train::shipped_command(task, &PathBuf::from("runs").join(task))
+    )?;
+    Ok(s)
+}
+
+/// Runs `sgrv2 ship`.
+pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+    task_by_name(&args.task)
+        .ok_or_else(|| format!("--task {}: unknown (see sgrv2 generate --list)", args.task))?;
+    let run = args.runs.join(&args.task);
+    if !run.join("model").join("model.safetensors").is_file() {
+        train::run(&train::shipped(&args.task, run.clone(), run.join("log.jsonl").is_file()))?;
+    }
+    let (log, wall) = read_log(&run)?;
+    eprintln!("evaluating {} ...", run.display());
+    let model =
+        evaluate(&[run.join("model")], &args.task, args.episodes, 100_000, args.heldout, false)?;
+    let last: Vec<PathBuf> =
+        checkpoints(&run).iter().rev().take(5).rev().map(|&s| checkpoint_dir(&run, s)).collect();
+    let last_5_checkpoints =
+        evaluate(&last, &args.task, args.episodes, 100_000, args.heldout, false)?;
+    let eval = ShippedEval { model, last_5_checkpoints };
+    let out = args.models.join(&args.task);
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    // Saved again rather than copied: the weights file in its canonical byte layout.
+    Policy::load_dir(&run.join("model"), &Device::flex())?.save_dir(&out)?;
+    copy(&run.join("loss_curve.svg"), &out.join("loss_curve.svg"))?;
+    std::fs::write(out.join("eval.json"), serde_json::to_string_pretty(&eval)?)?;
+    let hashes = vec![
+        ("model.safetensors", sha256(&out.join("model.safetensors"))?),
+        ("config.json", sha256(&out.join("config.json"))?),
+    ];
+    std::fs::write(
+        out.join("README.md"),
+        card(&args.task, &run, &log, wall, &eval, args.heldout, &hashes)?,
+    )?;
+    println!(
+        "{}: closed-loop success {:.0} % (last 5 checkpoints {:.1} % +- {:.1}); card in {}",
+        args.task,
+        100.0 * eval.model.success_rate,
+        100.0 * eval.last_5_checkpoints.success_rate,
+        100.0 * eval.last_5_checkpoints.success_spread,
+        out.join("README.md").display()
+    );
+    Ok(())
+}

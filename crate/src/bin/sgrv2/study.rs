@@ -1,0 +1,345 @@
+//! `sgrv2 study`: the paper's experiments on the suite, each one command. `ablations` is Table 3 (full
+//! SGRv2, no decoder, absolute position, uniform point weights, no dense supervision) at the shipped
+//! budget; `demos` is a sample-efficiency curve (5, 10, 20 demonstrations). Runs that are missing are
+//! trained by child `sgrv2 train` processes, `--jobs` at a time (separate processes, because burn's
+//! seeded RNG is global to a process); evaluation is the paper's protocol, the mean over the last 5
+//! checkpoints. Results go to a Markdown table, a JSON file and, for `demos`, an SVG chart.
+
+use crate::train::shipped_argv;
+use serde::Serialize;
+use sgrv2::train::plot::{Series, line_chart};
+use std::error::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// The studies.
+#[derive(clap::Subcommand)]
+pub enum Study {
+    /// The paper's Table 3 (ablations) on suite tasks.
+    Ablations(AblationArgs),
+    /// Closed-loop success against the number of demonstrations.
+    Demos(DemoArgs),
+}
+
+/// Options shared by the studies.
+#[derive(clap::Args)]
+pub struct Common {
+    /// Where runs live: the shipped runs are `<runs>/<task>`, the study's below `<runs>/<study>/`.
+    #[arg(long, default_value = "runs")]
+    runs: PathBuf,
+    /// Training processes at a time.
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// Closed-loop episodes per checkpoint (fresh seeds from 100,000).
+    #[arg(long, default_value_t = 20)]
+    episodes: u64,
+    /// Checkpoints averaged (the paper: 5).
+    #[arg(long, default_value_t = 5)]
+    last: usize,
+    /// Output prefix: writes `<out>.md`, `<out>.json` (and `<out>.svg`).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Arguments of `sgrv2 study ablations`.
+#[derive(clap::Args)]
+pub struct AblationArgs {
+    /// Suite tasks, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "push_button,pick_and_lift,open_drawer")]
+    tasks: Vec<String>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// Arguments of `sgrv2 study demos`.
+#[derive(clap::Args)]
+pub struct DemoArgs {
+    /// The suite task.
+    #[arg(long, default_value = "pick_and_lift")]
+    task: String,
+    /// Numbers of demonstrations, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "5,10,20")]
+    demos: Vec<u64>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// The variants of Table 3 with the paper's average success over its 26 RLBench tasks.
+const ABLATIONS: [(&str, &str, f64); 5] = [
+    ("none", "SGRv2", 53.2),
+    ("no-decoder", "no decoder", 21.3),
+    ("absolute-position", "absolute position", 21.0),
+    ("uniform-weights", "uniform point weights", 44.2),
+    ("no-dense", "no dense supervision", 40.1),
+];
+
+/// One training run of a study.
+struct Job {
+    /// The run folder.
+    run: PathBuf,
+    /// `sgrv2 train` arguments.
+    argv: Vec<String>,
+}
+
+/// One evaluated cell.
+#[derive(Serialize)]
+struct Cell {
+    task: String,
+    variant: String,
+    run: String,
+    success_rate: f64,
+    success_spread: f64,
+}
+
+fn finished(run: &Path) -> bool {
+    run.join("model").join("model.safetensors").is_file()
+}
+
+fn spawn(argv: &[String], log: &Path) -> Result<Child, Box<dyn Error>> {
+    let file = std::fs::File::create(log).map_err(|e| format!("{}: {e}", log.display()))?;
+    Ok(Command::new(std::env::current_exe()?)
+        .args(argv)
+        .stdout(file.try_clone()?)
+        .stderr(file)
+        .stdin(Stdio::null())
+        .spawn()?)
+}
+
+/// Trains the missing runs of `jobs`, `parallel` at a time, resuming any that were cut off.
+fn train_missing(jobs: Vec<Job>, parallel: usize) -> Result<(), Box<dyn Error>> {
+    let mut queue: Vec<Job> = jobs.into_iter().filter(|j| !finished(&j.run)).collect();
+    queue.reverse();
+    let total = queue.len();
+    let mut running: Vec<(Job, Child)> = Vec::new();
+    let mut done = 0;
+    while !queue.is_empty() || !running.is_empty() {
+        while running.len() < parallel.max(1)
+            && let Some(mut job) = queue.pop()
+        {
+            std::fs::create_dir_all(&job.run)?;
+            if job.run.join("log.jsonl").is_file() {
+                job.argv.push("--resume".into());
+            }
+            eprintln!("training {} ({} of {total})", job.run.display(), done + running.len() + 1);
+            let child = spawn(&job.argv, &job.run.join("train.log"))?;
+            running.push((job, child));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let mut still = Vec::new();
+        for (job, mut child) in running {
+            match child.try_wait()? {
+                Some(status) if !status.success() => {
+                    return Err(format!(
+                        "training {} failed ({status}); see {}",
+                        job.run.display(),
+                        job.run.join("train.log").display()
+                    )
+                    .into());
+                }
+                Some(_) => done += 1,
+                None => still.push((job, child)),
+            }
+        }
+        running = still;
+    }
+    Ok(())
+}
+
+/// Evaluates the runs, `parallel` child `sgrv2 eval` processes at a time; returns (mean, spread).
+fn evaluate_runs(
+    runs: &[(PathBuf, String)],
+    common: &Common,
+) -> Result<Vec<(f64, f64)>, Box<dyn Error>> {
+    let mut results = vec![(f64::NAN, f64::NAN); runs.len()];
+    for chunk in (0..runs.len()).collect::<Vec<_>>().chunks(common.jobs.max(1)) {
+        let children = chunk
+            .iter()
+            .map(|&i| {
+                let (run, task) = &runs[i];
+                eprintln!("evaluating {} on {task}", run.display());
+                let argv: Vec<String> = [
+                    "eval",
+                    "--run",
+                    &run.display().to_string(),
+                    "--last",
+                    &common.last.to_string(),
+                    "--task",
+                    task,
+                    "--episodes",
+                    &common.episodes.to_string(),
+                    "--heldout",
+                    "0",
+                    "--json",
+                ]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+                Ok((i, Command::new(std::env::current_exe()?).args(argv).output_spawned()?))
+            })
+            .collect::<Result<Vec<_>, Box<dyn Error>>>()?;
+        for (i, child) in children {
+            let out = child.wait_with_output()?;
+            if !out.status.success() {
+                return Err(format!(
+                    "evaluating {}: {}",
+                    runs[i].0.display(),
+                    String::from_utf8_lossy(&out.stderr)
+                )
+                .into());
+            }
+            let report: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+            let get = |k: &str| report[k].as_f64().unwrap_or(f64::NAN);
+            results[i] = (get("success_rate"), get("success_spread"));
+        }
+    }
+    Ok(results)
+}
+
+/// `Command::spawn` with the output captured.
+trait SpawnCaptured {
+    fn output_spawned(&mut self) -> std::io::Result<Child>;
+}
+
+impl SpawnCaptured for Command {
+    fn output_spawned(&mut self) -> std::io::Result<Child> {
+        self.stdout(Stdio::piped()).stderr(Stdio::piped()).stdin(Stdio::null()).spawn()
+    }
+}
+
+fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> Result<(), Box<dyn Error>> {
+    let with = |ext: &str| common.out.with_extension(ext);
+    if let Some(dir) = common.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(with("md"), md)?;
+    std::fs::write(with("json"), serde_json::to_string_pretty(cells)?)?;
+    print!("{md}");
+    Ok(())
+}
+
+fn ablations(args: &AblationArgs) -> Result<(), Box<dyn Error>> {
+    let c = &args.common;
+    let run_of = |variant: &str, task: &str| {
+        if variant == "none" {
+            c.runs.join(task)
+        } else {
+            c.runs.join("ablations").join(variant).join(task)
+        }
+    };
+    let mut jobs = Vec::new();
+    for (variant, _, _) in ABLATIONS {
+        for task in &args.tasks {
+            let run = run_of(variant, task);
+            let mut argv = shipped_argv(task, &run);
+            argv.extend(["--ablation".into(), variant.into()]);
+            jobs.push(Job { run, argv });
+        }
+    }
+    train_missing(jobs, c.jobs)?;
+    let runs: Vec<(PathBuf, String)> = ABLATIONS
+        .iter()
+        .flat_map(|(v, _, _)| args.tasks.iter().map(move |t| (run_of(v, t), t.clone())))
+        .collect();
+    let results = evaluate_runs(&runs, c)?;
+    let mut cells = Vec::new();
+    let mut md = String::new();
+    writeln!(
+        md,
+        "| variant | {} | average (ours) | paper (26 RLBench tasks) |",
+        args.tasks.join(" | ")
+    )?;
+    writeln!(md, "|---|{}---|---|", "---|".repeat(args.tasks.len()))?;
+    for (k, (variant, label, paper)) in ABLATIONS.iter().enumerate() {
+        let row = &results[k * args.tasks.len()..(k + 1) * args.tasks.len()];
+        let mean = row.iter().map(|r| r.0).sum::<f64>() / row.len().max(1) as f64;
+        let shown: Vec<String> =
+            row.iter().map(|(m, s)| format!("{:.0} +- {:.0}", 100.0 * m, 100.0 * s)).collect();
+        writeln!(md, "| {label} | {} | **{:.1}** | {paper} |", shown.join(" | "), 100.0 * mean)?;
+        for (t, (m, s)) in args.tasks.iter().zip(row) {
+            cells.push(Cell {
+                task: t.clone(),
+                variant: (*variant).into(),
+                run: run_of(variant, t).display().to_string(),
+                success_rate: *m,
+                success_spread: *s,
+            });
+        }
+    }
+    writeln!(
+        md,
+        "\nClosed-loop success (%), mean +- standard deviation over the last {} checkpoints, {} fresh \
+         seeds each; every variant trained with `{}` plus `--ablation`.",
+        c.last,
+        c.episodes,
+        shipped_argv("TASK", Path::new("RUN")).join(" ")
+    )?;
+    write_outputs(c, &md, &cells)
+}
+
+fn demos(args: &DemoArgs) -> Result<(), Box<dyn Error>> {
+    let c = &args.common;
+    let run_of = |n: u64| {
+        if n == 5 {
+            c.runs.join(&args.task)
+        } else {
+            c.runs.join("demos").join(n.to_string()).join(&args.task)
+        }
+    };
+    let jobs = args
+        .demos
+        .iter()
+        .map(|&n| {
+            let run = run_of(n);
+            let mut argv = shipped_argv(&args.task, &run);
+            let at = argv.iter().position(|a| a == "--demos").map_or(argv.len(), |i| i + 1);
+            if at < argv.len() {
+                argv[at] = n.to_string();
+            }
+            Job { run, argv }
+        })
+        .collect();
+    train_missing(jobs, c.jobs)?;
+    let runs: Vec<(PathBuf, String)> =
+        args.demos.iter().map(|&n| (run_of(n), args.task.clone())).collect();
+    let results = evaluate_runs(&runs, c)?;
+    let mut md = String::new();
+    writeln!(md, "| demonstrations | {} success (%) |\n|---|---|", args.task)?;
+    let mut cells = Vec::new();
+    for (&n, (m, s)) in args.demos.iter().zip(&results) {
+        writeln!(md, "| {n} | {:.0} +- {:.0} |", 100.0 * m, 100.0 * s)?;
+        cells.push(Cell {
+            task: args.task.clone(),
+            variant: format!("{n} demonstrations"),
+            run: run_of(n).display().to_string(),
+            success_rate: *m,
+            success_spread: *s,
+        });
+    }
+    let points: Vec<(f64, f64)> =
+        args.demos.iter().zip(&results).map(|(&n, r)| (n as f64, 100.0 * r.0)).collect();
+    let band = |sign: f64| Series {
+        name: if sign > 0.0 { "+1 std".into() } else { "-1 std".into() },
+        points: args
+            .demos
+            .iter()
+            .zip(&results)
+            .map(|(&n, r)| (n as f64, 100.0 * (r.0 + sign * r.1)))
+            .collect(),
+    };
+    let series = [Series { name: "closed-loop success".into(), points }, band(1.0), band(-1.0)];
+    let title = format!("{}: success against demonstrations (tiny, 1,500 steps)", args.task);
+    write_outputs(c, &md, &cells)?;
+    let svg = c.out.with_extension("svg");
+    std::fs::write(&svg, line_chart(&title, "demonstrations", "success (%)", &series, false))
+        .map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(())
+}
+
+/// Runs `sgrv2 study`.
+pub fn run(study: &Study) -> Result<(), Box<dyn Error>> {
+    match study {
+        Study::Ablations(args) => ablations(args),
+        Study::Demos(args) => demos(args),
+    }
+}

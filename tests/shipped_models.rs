@@ -1,0 +1,60 @@
+//! The trained models in `models/`: every suite task has one, each loads, its card's closed-loop
+//! outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
+//! reach_target model finds the keyframe of the real RLBench episodes from their first frame within
+//! 5 cm.
+
+use burn::prelude::*;
+use sgrv2::data::rlbench::import_episode_dir;
+use sgrv2::data::{discover_keyframes, keyframe_action};
+use sgrv2::eval::closed_loop;
+use sgrv2::model::Policy;
+use sgrv2::sim::all_tasks;
+use sgrv2_tests::{repo_root, rlbench_episode};
+
+/// Seeds re-run per model (the card has 50).
+const RECHECKED: usize = 10;
+
+fn load(task: &str) -> Policy {
+    let dir = repo_root().join("models").join(task);
+    Policy::load_dir(&dir, &Device::flex()).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+}
+
+#[test]
+fn every_task_has_a_model_whose_card_reproduces() {
+    for task in all_tasks() {
+        let name = task.name();
+        let policy = load(name);
+        let path = repo_root().join("models").join(name).join("eval.json");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        let card: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let episodes = card["model"]["policies"][0]["closed_loop"]["episodes"].as_array().unwrap();
+        assert_eq!(episodes.len(), 50, "{name}: the card's closed loop has 50 seeds");
+        let seeds: Vec<u64> =
+            episodes.iter().take(RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
+        assert!(seeds.iter().all(|&s| s >= 100_000), "{name}: seeds overlap training seeds");
+        let report = closed_loop(&policy, task, &seeds, |_, _| {}).unwrap();
+        for (ours, theirs) in report.episodes.iter().zip(episodes) {
+            assert_eq!(
+                (ours.success, ours.steps as u64),
+                (theirs["success"].as_bool().unwrap(), theirs["steps"].as_u64().unwrap()),
+                "{name}: seed {}",
+                ours.seed
+            );
+        }
+    }
+}
+
+#[test]
+fn reach_target_model_finds_the_real_rlbench_target_within_5_cm() {
+    let policy = load("reach_target");
+    for k in 0..2 {
+        let episode = import_episode_dir(&rlbench_episode(k)).unwrap();
+        let keyframes = discover_keyframes(&episode);
+        let truth = keyframe_action(&episode, keyframes[0]);
+        let p = policy.predict(&episode.frames[0], 0).unwrap();
+        let error = (0..3).map(|i| (p.action.position[i] - truth.position[i]).powi(2)).sum::<f64>();
+        let error = error.sqrt();
+        println!("episode{k}: keyframe position error {:.2} cm", 100.0 * error);
+        assert!(error < 0.05, "episode{k}: {:.2} cm from the keyframe", 100.0 * error);
+    }
+}

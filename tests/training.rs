@@ -1,0 +1,125 @@
+//! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit,
+//! and closed-loop evaluation separates a trained policy from an untrained one.
+//!
+//! burn's seeded RNG is global to the process, so the tests here take turns (`SERIAL`).
+
+use burn::prelude::*;
+use sgrv2::eval::closed_loop;
+use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+use sgrv2::sim::{demonstrate, task_by_name};
+use sgrv2::train::{Augmentation, TrainConfig, TrainingSet, train};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sgrv2-training-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// A small recipe: tiny at `points` points.
+fn config(points: usize, steps: usize, batch: usize) -> TrainConfig {
+    let mut network = SgrV2Config::tiny();
+    network.num_points = points;
+    let mut config = TrainConfig::authors(PolicyConfig::new(network));
+    config.steps = steps;
+    config.batch = batch;
+    config.warmup = 5.min(steps);
+    config.checkpoint_every = steps / 2;
+    config
+}
+
+fn reach_target_set(demos: u64) -> TrainingSet {
+    let task = task_by_name("reach_target").unwrap();
+    let episodes = (0..demos).map(|k| demonstrate(task, k).unwrap().episode).collect();
+    TrainingSet::new(episodes, true, sgrv2::geometry::SceneBounds::RLBENCH)
+}
+
+#[test]
+fn a_short_run_lowers_every_supervised_loss() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut config = config(512, 60, 4);
+    config.augmentation = Augmentation::none();
+    let run = scratch("learns");
+    let trained = train(&config, &reach_target_set(2), &run, false, |_| {}).unwrap();
+    let mean = |range: std::ops::Range<usize>, f: fn(&sgrv2::train::StepLog) -> f64| {
+        trained.log[range.clone()].iter().map(f).sum::<f64>() / range.len() as f64
+    };
+    let (first, last) = (0..10, 50..60);
+    for (name, f, factor) in [
+        ("total", (|l| l.total) as fn(&sgrv2::train::StepLog) -> f64, 0.6),
+        ("translation", |l| l.translation, 0.6),
+        ("rotation", |l| l.rotation, 0.6),
+        // The dense term falls slowest: every point must learn its own offset.
+        ("dense translation", |l| l.dense_translation, 0.95),
+    ] {
+        let (a, b) = (mean(first.clone(), f), mean(last.clone(), f));
+        assert!(b < factor * a, "{name}: first 10 steps {a:.3}, last 10 {b:.3}");
+    }
+    // The run folder: config, a log line per step, checkpoints, the policy.
+    assert_eq!(std::fs::read_to_string(run.join("log.jsonl")).unwrap().lines().count(), 60);
+    assert_eq!(sgrv2::train::trainer::checkpoints(&run), vec![30, 60]);
+    Policy::load_dir(&run.join("model"), &Device::flex()).unwrap();
+    std::fs::remove_dir_all(&run).unwrap();
+}
+
+fn file(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let config = config(256, 6, 2);
+    let set = reach_target_set(1);
+    let whole = scratch("whole");
+    train(&config, &set, &whole, false, |_| {}).unwrap();
+    // The same run cut off after its first checkpoint (step 3), then resumed.
+    let cut = scratch("cut");
+    std::fs::create_dir_all(cut.join("checkpoints")).unwrap();
+    let from = whole.join("checkpoints").join("step_000003");
+    let to = cut.join("checkpoints").join("step_000003");
+    std::fs::create_dir_all(&to).unwrap();
+    for entry in std::fs::read_dir(&from).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+    }
+    let log = std::fs::read_to_string(whole.join("log.jsonl")).unwrap();
+    let head: Vec<&str> = log.lines().take(3).collect();
+    std::fs::write(cut.join("log.jsonl"), head.join("\n") + "\n").unwrap();
+    let resumed = train(&config, &set, &cut, true, |_| {}).unwrap();
+    assert_eq!(resumed.log.len(), 6);
+    let weights = |run: &Path| file(&run.join("model").join("model.safetensors"));
+    assert!(weights(&whole) == weights(&cut), "resumed weights differ");
+    let whole_log: Vec<serde_json::Value> =
+        log.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    for (a, b) in whole_log.iter().zip(&resumed.log) {
+        // (Within the last bit of the JSON log's decimal round trip.)
+        let logged = a["total"].as_f64().unwrap();
+        assert!((logged - b.total).abs() <= 1e-12 * b.total.abs(), "step {}", b.step);
+    }
+    // A different seed gives a different run.
+    let other = scratch("other");
+    let mut reseeded = config.clone();
+    reseeded.seed = 1;
+    train(&reseeded, &set, &other, false, |_| {}).unwrap();
+    assert!(weights(&whole) != weights(&other), "seed 1 trained the same weights as seed 0");
+    for dir in [whole, cut, other] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn closed_loop_evaluation_fails_an_untrained_policy() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let device = Device::flex();
+    device.seed(11);
+    let policy = Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &device).unwrap();
+    let task = task_by_name("pick_and_lift").unwrap();
+    let report = closed_loop(&policy, task, &[100_000, 100_001, 100_002], |_, _| {}).unwrap();
+    assert_eq!(report.episodes.len(), 3);
+    assert_eq!(report.success_rate, 0.0, "{report:?}");
+    assert!(report.episodes.iter().all(|e| e.steps >= 1 && e.steps <= 25));
+}
