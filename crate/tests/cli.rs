@@ -187,3 +187,33 @@ fn generate_lists_tasks_and_writes_episodes_the_importer_reads() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn eval_json_reports_the_shipped_model_and_train_names_bad_options() {
+    let model = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/push_button");
+    let args =
+        ["eval", "--model", model.to_str().unwrap(), "--task", "push_button", "--episodes", "3"];
+    let out = sgrv2(&[&args[..], &["--heldout", "1", "--json"]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["task"], "push_button");
+    let policy = &v["policies"][0];
+    let episodes = policy["closed_loop"]["episodes"].as_array().unwrap();
+    assert_eq!(episodes.len(), 3);
+    assert_eq!(episodes[0]["seed"], 100_000);
+    let rate = v["success_rate"].as_f64().unwrap();
+    let successes = episodes.iter().filter(|e| e["success"] == true).count();
+    assert_eq!(rate, successes as f64 / 3.0);
+    // The held-out demonstration's 2 keyframes, each scored.
+    assert_eq!(policy["offline"]["per_keyframe"].as_array().unwrap().len(), 2);
+    assert!(policy["offline"]["overall"]["position_error_m"].as_f64().unwrap() >= 0.0);
+    let text = sgrv2(&args);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("closed-loop success"));
+    // Bad options are named.
+    let out = sgrv2(&["train", "--task", "no_such_task", "--out", "/tmp/never"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_task"));
+    let out = sgrv2(&["eval", "--model", "/nonexistent/model", "--task", "push_button"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/model"));
+}

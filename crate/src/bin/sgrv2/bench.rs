@@ -170,7 +170,9 @@ fn backend_device(name: &str) -> Result<burn::prelude::Device, String> {
         "ndarray" => Ok(Device::ndarray()),
         #[cfg(feature = "backend-cpu")]
         "cpu" => Ok(Device::cpu()),
+        // NOTE: burn 0.22 deprecates tch too; measured here against flex for training and inference.
         #[cfg(feature = "backend-tch")]
+        #[allow(deprecated)]
         "tch" => Ok(Device::libtorch()),
         #[cfg(feature = "wgpu")]
         "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),

@@ -30,6 +30,9 @@ pub struct Args {
     /// Closed-loop episodes (fresh seeds from 100,000).
     #[arg(long, default_value_t = 50)]
     episodes: u64,
+    /// Closed-loop episodes for each of the last 5 checkpoints (the same first seeds).
+    #[arg(long, default_value_t = 20)]
+    checkpoint_episodes: u64,
     /// Held-out demonstrations for the offline errors (seeds from 200,000).
     #[arg(long, default_value_t = 5)]
     heldout: u64,
@@ -119,10 +122,11 @@ fn card(
     )?;
     writeln!(
         s,
-        "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints) |",
+        "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints, {} seeds each) |",
         100.0 * last.success_rate,
         100.0 * last.success_spread,
-        last.policies.len()
+        last.policies.len(),
+        last.policies.first().map_or(0, |p| p.closed_loop.episodes.len())
     )?;
     writeln!(s, "| random actions | 0 of 100 episodes (the suite's test) |")?;
     for (file, hash) in hashes {
@@ -173,7 +177,7 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let last: Vec<PathBuf> =
         checkpoints(&run).iter().rev().take(5).rev().map(|&s| checkpoint_dir(&run, s)).collect();
     let last_5_checkpoints =
-        evaluate(&last, &args.task, args.episodes, 100_000, args.heldout, false)?;
+        evaluate(&last, &args.task, args.checkpoint_episodes, 100_000, 0, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
     let out = args.models.join(&args.task);
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;

@@ -175,7 +175,13 @@ fn evaluate_runs(
                 .iter()
                 .map(|s| s.to_string())
                 .collect();
-                Ok((i, Command::new(std::env::current_exe()?).args(argv).output_spawned()?))
+                let child = Command::new(std::env::current_exe()?)
+                    .args(argv)
+                    .stdout(Stdio::piped())
+                    .stderr(Stdio::piped())
+                    .stdin(Stdio::null())
+                    .spawn()?;
+                Ok((i, child))
             })
             .collect::<Result<Vec<_>, Box<dyn Error>>>()?;
         for (i, child) in children {
@@ -194,17 +200,6 @@ fn evaluate_runs(
         }
     }
     Ok(results)
-}
-
-/// `Command::spawn` with the output captured.
-trait SpawnCaptured {
-    fn output_spawned(&mut self) -> std::io::Result<Child>;
-}
-
-impl SpawnCaptured for Command {
-    fn output_spawned(&mut self) -> std::io::Result<Child> {
-        self.stdout(Stdio::piped()).stderr(Stdio::piped()).stdin(Stdio::null()).spawn()
-    }
 }
 
 fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> Result<(), Box<dyn Error>> {
