@@ -100,6 +100,14 @@ fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
         let logged = a["total"].as_f64().unwrap();
         assert!((logged - b.total).abs() <= 1e-12 * b.total.abs(), "step {}", b.step);
     }
+    // Resuming with other settings is refused, naming the field; the run's settings stay.
+    let mut changed = config.clone();
+    changed.lr = 0.001;
+    let err = train(&changed, &set, &cut, true, |_| {}).err().map(|e| e.to_string());
+    let err = err.unwrap_or_default();
+    assert!(err.contains("train_config.json") && err.contains("(lr differs)"), "{err}");
+    let saved = std::fs::read_to_string(cut.join("train_config.json")).unwrap();
+    assert!(saved.contains("\"lr\": 0.003"), "{saved}");
     // A different seed gives a different run.
     let other = scratch("other");
     let mut reseeded = config.clone();
@@ -122,4 +130,23 @@ fn closed_loop_evaluation_fails_an_untrained_policy() {
     assert_eq!(report.episodes.len(), 3);
     assert_eq!(report.success_rate, 0.0, "{report:?}");
     assert!(report.episodes.iter().all(|e| e.steps >= 1 && e.steps <= 25));
+}
+
+#[test]
+fn settings_that_cannot_train_are_refused_naming_the_field() {
+    let set = reach_target_set(1);
+    let run = scratch("refused");
+    let cases: [(fn(&mut TrainConfig), &str); 4] = [
+        (|c| c.batch = 0, "batch = 0"),
+        (|c| c.steps = 0, "steps = 0"),
+        (|c| c.augmentation.colour_drop = 1.5, "augmentation.colour_drop = 1.5"),
+        (|c| c.lr = f64::NAN, "lr = NaN"),
+    ];
+    for (break_it, expected) in cases {
+        let mut c = config(256, 4, 2);
+        break_it(&mut c);
+        let err = train(&c, &set, &run, false, |_| {}).err().map(|e| e.to_string());
+        assert!(err.as_deref().unwrap_or("").contains(expected), "{err:?}");
+    }
+    assert!(!run.exists(), "a refused run left a folder");
 }

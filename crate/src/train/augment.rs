@@ -132,7 +132,8 @@ mod tests {
         let p = Perturbation { translation: [0.1, -0.05, 0.02], yaw: 0.5, pivot: [0.2, 0.1, 0.9] };
         let a = action();
         let moved = p.apply_action(&a);
-        assert_eq!(moved.position, [0.3, 0.05, 0.92]);
+        let expected = [0.3, 0.05, 0.92];
+        assert!((0..3).all(|i| (moved.position[i] - expected[i]).abs() < 1e-12), "{moved:?}");
         // A point 10 cm from the pivot stays 10 cm from the moved target.
         let q = p.apply([0.3, 0.1, 0.9]);
         let d: f64 = (0..3).map(|i| (q[i] - moved.position[i]).powi(2)).sum::<f64>().sqrt();

@@ -42,8 +42,14 @@ fn label(v: f64) -> String {
     } else if v.fract() == 0.0 {
         format!("{v:.0}")
     } else {
-        format!("{v}")
+        // At most 3 decimals: ticks like 0.1 * 3 print as 0.3, not 0.30000000000000004.
+        format!("{v:.3}").trim_end_matches('0').trim_end_matches('.').to_string()
     }
+}
+
+/// `text` safe inside SVG markup.
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
 /// An SVG line chart of `series`.
@@ -83,8 +89,9 @@ pub fn line_chart(
     let _ = write!(svg, r#"<rect width="100%" height="100%" fill="white"/>"#);
     let _ = write!(
         svg,
-        r#"<text x="{}" y="22" font-size="15" text-anchor="middle">{title}</text>"#,
-        LEFT + pw / 2.0
+        r#"<text x="{}" y="22" font-size="15" text-anchor="middle">{}</text>"#,
+        LEFT + pw / 2.0,
+        escape(title)
     );
     let _ = write!(
         svg,
@@ -160,7 +167,8 @@ pub fn line_chart(
             r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{colour}" stroke-width="3"/>"#,
             lx + 22.0
         );
-        let _ = write!(svg, r#"<text x="{}" y="{}">{}</text>"#, lx + 28.0, ly + 4.0, s.name);
+        let _ =
+            write!(svg, r#"<text x="{}" y="{}">{}</text>"#, lx + 28.0, ly + 4.0, escape(&s.name));
     }
     svg.push_str("</svg>\n");
     svg

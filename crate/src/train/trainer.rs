@@ -67,6 +67,44 @@ impl TrainConfig {
         }
     }
 
+    /// Refuses settings that cannot train, naming the field and value.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |field, value: String, reason| Err(TrainError::Config { field, value, reason });
+        let a = &self.augmentation;
+        if self.steps == 0 {
+            return bad("steps", "0".into(), "must be at least 1");
+        }
+        if self.batch == 0 {
+            return bad("batch", "0".into(), "must be at least 1");
+        }
+        if self.checkpoint_every == 0 {
+            return bad("checkpoint_every", "0".into(), "must be at least 1");
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad("lr", self.lr.to_string(), "must be a positive number");
+        }
+        if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
+            return bad("weight_decay", self.weight_decay.to_string(), "must be >= 0");
+        }
+        if !(0.0..=1.0).contains(&a.colour_drop) {
+            return bad("augmentation.colour_drop", a.colour_drop.to_string(), "must be in [0, 1]");
+        }
+        if !(a.translation.is_finite() && a.translation >= 0.0) {
+            return bad("augmentation.translation", a.translation.to_string(), "must be >= 0");
+        }
+        if !(a.yaw_degrees.is_finite() && a.yaw_degrees >= 0.0) {
+            return bad("augmentation.yaw_degrees", a.yaw_degrees.to_string(), "must be >= 0");
+        }
+        if !(a.yaw_step_degrees.is_finite() && a.yaw_step_degrees > 0.0) {
+            return bad(
+                "augmentation.yaw_step_degrees",
+                a.yaw_step_degrees.to_string(),
+                "must be > 0",
+            );
+        }
+        Ok(())
+    }
+
     /// The learning rate at `step`: linear warm-up to `lr`, then a cosine down to 0.
     pub fn learning_rate(&self, step: usize) -> f64 {
         if step < self.warmup {
@@ -121,12 +159,56 @@ pub enum TrainError {
         reason: String,
     },
     /// Nothing to train on.
-    #[error("no training samples: the demonstrations have no keyframes")]
+    #[error("no training samples: no demonstrations, or none with a keyframe")]
     NoSamples,
+    /// A setting that cannot train.
+    #[error("training configuration: {field} = {value}: {reason}")]
+    Config {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// `--resume` with other settings than the run was started with.
+    #[error(
+        "{file}: the run was started with other settings ({field} differs); resume with the same options, or use a new --out"
+    )]
+    ResumeMismatch {
+        /// The run's `train_config.json`.
+        file: String,
+        /// The first top-level field that differs.
+        field: String,
+    },
+    /// The loss stopped being a number.
+    #[error("step {step}: the loss is {value} (diverged); lower --lr")]
+    Diverged {
+        /// The step.
+        step: usize,
+        /// The loss.
+        value: f64,
+    },
 }
 
 fn io(path: &Path, e: impl std::fmt::Display) -> TrainError {
     TrainError::Io { file: path.display().to_string(), reason: e.to_string() }
+}
+
+/// Refuses to resume a run whose saved settings (`saved`) differ from `ours`, naming the first field.
+fn check_same_settings(saved: &str, ours: &str, file: &Path) -> Result<(), TrainError> {
+    let saved: serde_json::Value = serde_json::from_str(saved).map_err(|e| io(file, e))?;
+    let ours: serde_json::Value = serde_json::from_str(ours).map_err(|e| io(file, e))?;
+    let (Some(a), Some(b)) = (saved.as_object(), ours.as_object()) else {
+        return Err(io(file, "not a JSON object"));
+    };
+    match b.iter().find(|(k, v)| a.get(*k) != Some(v)) {
+        Some((field, _)) => Err(TrainError::ResumeMismatch {
+            file: file.display().to_string(),
+            field: field.clone(),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The resumable state saved with a checkpoint.
@@ -145,6 +227,8 @@ pub struct TrainedRun {
     pub log: Vec<StepLog>,
     /// Seconds of training in this process.
     pub seconds: f64,
+    /// The step this process started from (0, or the checkpoint resumed).
+    pub start: usize,
 }
 
 fn scalar(t: Tensor<1>) -> f64 {
@@ -213,7 +297,11 @@ fn save_checkpoint(
     rng: &ChaCha8Rng,
     config: &TrainConfig,
 ) -> Result<(), TrainError> {
-    let dir = checkpoint_dir(run, step);
+    // Written under a temporary name and renamed when complete, so a run killed mid-save leaves no
+    // half checkpoint for --resume or eval --run to trip on.
+    let done = checkpoint_dir(run, step);
+    let dir = done.with_extension("partial");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
     model.clone().save_file(dir.join("model.bpk")).map_err(|e| io(&dir.join("model.bpk"), e))?;
     optim.save(dir.join("optimizer.bpk")).map_err(|e| io(&dir.join("optimizer.bpk"), e))?;
@@ -226,7 +314,8 @@ fn save_checkpoint(
     let policy = serde_json::to_string_pretty(&config.policy).map_err(|e| io(&dir, e))?;
     std::fs::write(dir.join("config.json"), policy).map_err(|e| io(&dir.join("config.json"), e))?;
     save_weights_file(&inference, &dir.join("model.safetensors"))?;
-    Ok(())
+    let _ = std::fs::remove_dir_all(&done);
+    std::fs::rename(&dir, &done).map_err(|e| io(&done, e))
 }
 
 /// Trains on `set` and writes the run to `run`: `train_config.json`, `log.jsonl`, checkpoints, and the
@@ -254,10 +343,15 @@ pub fn train_on(
     if set.is_empty() {
         return Err(TrainError::NoSamples);
     }
+    config.validate()?;
     config.policy.validate()?;
     std::fs::create_dir_all(run).map_err(|e| io(run, e))?;
+    let config_path = run.join("train_config.json");
     let config_json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
-    std::fs::write(run.join("train_config.json"), config_json).map_err(|e| io(run, e))?;
+    if resume && let Ok(text) = std::fs::read_to_string(&config_path) {
+        check_same_settings(&text, &config_json, &config_path)?;
+    }
+    std::fs::write(&config_path, config_json).map_err(|e| io(&config_path, e))?;
     let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init(&device);
@@ -319,18 +413,21 @@ pub fn train_on(
             dense_others: scalar(l.dense_others),
             seconds: started.elapsed().as_secs_f64(),
         };
+        if !line.total.is_finite() {
+            return Err(TrainError::Diverged { step, value: line.total });
+        }
         let grads = GradientsParams::from_grads(l.total.backward(), &model);
         model = optim.step(lr, model, grads);
         let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
         writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
         on_step(&line);
         log.push(line);
-        if (step + 1) % config.checkpoint_every.max(1) == 0 || step + 1 == config.steps {
+        if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
             save_checkpoint(run, step + 1, &model, &optim, &rng, config)?;
         }
     }
     let inference = model.valid();
     let policy = Policy::from_model(inference, config.policy.clone(), backend)?;
     policy.save_dir(&run.join("model"))?;
-    Ok(TrainedRun { policy, log, seconds: started.elapsed().as_secs_f64() })
+    Ok(TrainedRun { policy, log, seconds: started.elapsed().as_secs_f64(), start })
 }

@@ -56,7 +56,7 @@ fn train_speed(args: &TrainArgs) -> Result<(), Box<dyn Error>> {
     network.num_points = args.points.unwrap_or(network.num_points);
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     let warm_up = 3;
-    config.steps = args.steps + warm_up;
+    config.steps = args.steps.max(1) + warm_up;
     config.batch = args.batch;
     config.checkpoint_every = usize::MAX;
     let task = sgrv2::sim::task_by_name("pick_and_lift").ok_or("pick_and_lift: missing")?;

@@ -117,6 +117,12 @@ pub fn evaluate(
 ) -> Result<Report, Box<dyn Error>> {
     let task = task_by_name(task_name)
         .ok_or_else(|| format!("--task {task_name}: unknown (see sgrv2 generate --list)"))?;
+    if episodes == 0 {
+        return Err("--episodes 0: evaluate at least one closed-loop episode".into());
+    }
+    if models.is_empty() {
+        return Err("no policy to evaluate".into());
+    }
     let heldout: Vec<_> = (0..heldout)
         .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
         .collect::<Result<_, _>>()?;

@@ -6,6 +6,7 @@
 use crate::eval::{Report, evaluate};
 use crate::train;
 use burn::prelude::Device;
+use sgrv2::eval::EVAL_SEED_OFFSET;
 use sgrv2::model::Policy;
 use sgrv2::sim::task_by_name;
 use sgrv2::train::StepLog;
@@ -92,7 +93,15 @@ fn card(
     writeln!(s, "# {task}: SGRv2 `{}` trained on 5 demonstrations\n", config.policy.network.name)?;
     writeln!(s, "Task: {description}.\n")?;
     writeln!(s, "| | |\n|---|---|")?;
-    writeln!(s, "| training data | suite demonstrations, seeds 0, 1, 2, 3, 4 |")?;
+    let data: serde_json::Value = std::fs::read_to_string(run.join("data.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_else(|| serde_json::json!({ "demo_seeds": [0, 1, 2, 3, 4] }));
+    let seeds: Vec<String> = data["demo_seeds"]
+        .as_array()
+        .map(|a| a.iter().map(|v| v.to_string()).collect())
+        .unwrap_or_default();
+    writeln!(s, "| training data | suite demonstrations, seeds {} |", seeds.join(", "))?;
     writeln!(
         s,
         "| recipe | {} steps of batch {}, {} points, AdamW lr {} (warm-up {}, cosine), weight decay {}, \
@@ -115,10 +124,11 @@ fn card(
     let n = m.policies[0].closed_loop.episodes.len();
     writeln!(
         s,
-        "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds (100000-{}) |",
+        "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds ({}-{}) |",
         100.0 * m.success_rate,
         100.0 * m.success_spread,
-        100_000 + n as u64 - 1
+        EVAL_SEED_OFFSET,
+        EVAL_SEED_OFFSET + n as u64 - 1
     )?;
     writeln!(
         s,
@@ -171,13 +181,22 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         train::run(&train::shipped(&args.task, run.clone(), run.join("log.jsonl").is_file()))?;
     }
     let (log, wall) = read_log(&run)?;
+    if checkpoints(&run).is_empty() {
+        return Err(format!("{}: no checkpoints (checkpoints/step_*)", run.display()).into());
+    }
     eprintln!("evaluating {} ...", run.display());
-    let model =
-        evaluate(&[run.join("model")], &args.task, args.episodes, 100_000, args.heldout, false)?;
+    let model = evaluate(
+        &[run.join("model")],
+        &args.task,
+        args.episodes,
+        EVAL_SEED_OFFSET,
+        args.heldout,
+        false,
+    )?;
     let last: Vec<PathBuf> =
         checkpoints(&run).iter().rev().take(5).rev().map(|&s| checkpoint_dir(&run, s)).collect();
     let last_5_checkpoints =
-        evaluate(&last, &args.task, args.checkpoint_episodes, 100_000, 0, false)?;
+        evaluate(&last, &args.task, args.checkpoint_episodes, EVAL_SEED_OFFSET, 0, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
     let out = args.models.join(&args.task);
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;

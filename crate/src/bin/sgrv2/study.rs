@@ -127,19 +127,26 @@ fn train_missing(jobs: Vec<Job>, parallel: usize) -> Result<(), Box<dyn Error>> 
         }
         std::thread::sleep(std::time::Duration::from_millis(500));
         let mut still = Vec::new();
+        let mut failed = None;
         for (job, mut child) in running {
             match child.try_wait()? {
                 Some(status) if !status.success() => {
-                    return Err(format!(
+                    failed = Some(format!(
                         "training {} failed ({status}); see {}",
                         job.run.display(),
                         job.run.join("train.log").display()
-                    )
-                    .into());
+                    ));
                 }
                 Some(_) => done += 1,
                 None => still.push((job, child)),
             }
+        }
+        if let Some(message) = failed {
+            for (_, mut child) in still {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+            return Err(message.into());
         }
         running = still;
     }

@@ -86,6 +86,8 @@ pub struct Args {
 /// 1,500 steps of batch 8 — what these 2-core machines train in about 10 minutes — with a checkpoint
 /// every 60 steps, so that the last 5 span the last fifth of the run as the authors' do (every 800 of
 /// 20,000).
+// NOTE: the authors' 20,000 steps of batch 16 take about 4.5 hours per task at tiny's speed here;
+// the shipped 1,500 of batch 8 keep their 200 warm-up steps (13 % of the run, theirs 1 %).
 pub fn shipped(task: &str, out: PathBuf, resume: bool) -> Args {
     Args {
         task: Some(task.into()),
@@ -220,6 +222,19 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps, {per_sec}, ETA {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let data = match (&args.task, &args.data) {
+        (Some(task), _) => serde_json::json!({
+            "task": task, "demos": args.demos, "demo_seeds": (args.demo_seed..args.demo_seed + args.demos).collect::<Vec<_>>()
+        }),
+        (None, Some(dir)) => {
+            serde_json::json!({ "data": dir.display().to_string(), "episodes": set.episodes().len() })
+        }
+        (None, None) => serde_json::Value::Null,
+    };
+    let data_path = args.out.join("data.json");
+    std::fs::write(&data_path, serde_json::to_string_pretty(&data)?)
+        .map_err(|e| format!("{}: {e}", data_path.display()))?;
     let trained = train(&config, &set, &args.out, args.resume, |line| {
         bar.set_position(line.step as u64 + 1);
         bar.set_message(format!(
@@ -231,7 +246,7 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let title =
         format!("{} ({})", args.task.as_deref().unwrap_or("dataset"), config.policy.network.name);
     std::fs::write(args.out.join("loss_curve.svg"), loss_curve(&trained.log, &title))?;
-    let steps = config.steps.saturating_sub(trained.log.first().map_or(0, |l| l.step));
+    let steps = config.steps.saturating_sub(trained.start);
     println!(
         "trained {steps} steps in {:.0} s ({:.2} steps/s); policy in {}",
         trained.seconds,
