@@ -132,11 +132,14 @@ fn closed_loop_evaluation_fails_an_untrained_policy() {
     assert!(report.episodes.iter().all(|e| e.steps >= 1 && e.steps <= 25));
 }
 
+/// A change that makes a configuration untrainable.
+type Breakage = fn(&mut TrainConfig);
+
 #[test]
 fn settings_that_cannot_train_are_refused_naming_the_field() {
     let set = reach_target_set(1);
     let run = scratch("refused");
-    let cases: [(fn(&mut TrainConfig), &str); 4] = [
+    let cases: [(Breakage, &str); 4] = [
         (|c| c.batch = 0, "batch = 0"),
         (|c| c.steps = 0, "steps = 0"),
         (|c| c.augmentation.colour_drop = 1.5, "augmentation.colour_drop = 1.5"),
