@@ -46,7 +46,11 @@ pub struct Common {
 #[derive(clap::Args)]
 pub struct AblationArgs {
     /// Suite tasks, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "push_button,pick_and_lift,open_drawer")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "push_button,slide_block_to_color_target,pick_and_lift"
+    )]
     tasks: Vec<String>,
     #[command(flatten)]
     common: Common,

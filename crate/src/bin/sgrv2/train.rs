@@ -86,7 +86,7 @@ pub struct Args {
 /// 1,500 steps of batch 8 — what these 2-core machines train in about 10 minutes — with a checkpoint
 /// every 60 steps, so that the last 5 span the last fifth of the run as the authors' do (every 800 of
 /// 20,000).
-// NOTE: the authors' 20,000 steps of batch 16 take about 4.5 hours per task at tiny's speed here;
+// NOTE: the authors' 20,000 steps of batch 16 take about 4 hours per task at tiny's speed here;
 // the shipped 1,500 of batch 8 keep their 200 warm-up steps (13 % of the run, theirs 1 %).
 pub fn shipped(task: &str, out: PathBuf, resume: bool) -> Args {
     Args {
