@@ -289,6 +289,19 @@ pub fn checkpoints(run: &Path) -> Vec<usize> {
     steps
 }
 
+/// The policy folders of a run's last `n` checkpoints (at least 1), oldest first; an error naming the
+/// run when it has none.
+pub fn last_checkpoints(run: &Path, n: usize) -> Result<Vec<PathBuf>, TrainError> {
+    let steps = checkpoints(run);
+    if steps.is_empty() {
+        return Err(io(&run.join("checkpoints"), "no checkpoints (step_*) in this run"));
+    }
+    Ok(steps[steps.len().saturating_sub(n.max(1))..]
+        .iter()
+        .map(|&s| checkpoint_dir(run, s))
+        .collect())
+}
+
 fn save_checkpoint(
     run: &Path,
     step: usize,

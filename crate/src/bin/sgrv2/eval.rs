@@ -8,7 +8,7 @@ use serde::Serialize;
 use sgrv2::eval::{ClosedLoopReport, EVAL_SEED_OFFSET, OfflineReport, closed_loop, offline};
 use sgrv2::model::Policy;
 use sgrv2::sim::{demonstrate, task_by_name};
-use sgrv2::train::trainer::{checkpoint_dir, checkpoints};
+use sgrv2::train::trainer::last_checkpoints;
 use std::error::Error;
 use std::path::PathBuf;
 
@@ -84,6 +84,14 @@ fn table(r: &Report) {
     );
     for p in &r.policies {
         let o = &p.offline.overall;
+        if o.count == 0 {
+            println!(
+                "{:<48} {:>8.1}%   (no held-out demonstrations)",
+                p.model,
+                100.0 * p.closed_loop.success_rate
+            );
+            continue;
+        }
         println!(
             "{:<48} {:>8.1}% {:>12.2} {:>12.1} {:>8.0}% {:>9.0}%",
             p.model,
@@ -159,21 +167,7 @@ pub fn evaluate(
 pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let models: Vec<PathBuf> = match (&args.model, &args.run) {
         (Some(m), _) => vec![m.clone()],
-        (None, Some(run)) => {
-            let steps = checkpoints(run);
-            if steps.is_empty() {
-                return Err(
-                    format!("{}: no checkpoints (checkpoints/step_*)", run.display()).into()
-                );
-            }
-            steps
-                .iter()
-                .rev()
-                .take(args.last.max(1))
-                .rev()
-                .map(|&s| checkpoint_dir(run, s))
-                .collect()
-        }
+        (None, Some(run)) => last_checkpoints(run, args.last)?,
         (None, None) => return Err("give --model or --run".into()),
     };
     let report = evaluate(&models, &args.task, args.episodes, args.seed, args.heldout, args.json)?;

@@ -10,7 +10,7 @@ use sgrv2::eval::EVAL_SEED_OFFSET;
 use sgrv2::model::Policy;
 use sgrv2::sim::task_by_name;
 use sgrv2::train::StepLog;
-use sgrv2::train::trainer::{checkpoint_dir, checkpoints};
+use sgrv2::train::trainer::last_checkpoints;
 use sha2::{Digest, Sha256};
 use std::error::Error;
 use std::fmt::Write as _;
@@ -181,9 +181,7 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         train::run(&train::shipped(&args.task, run.clone(), run.join("log.jsonl").is_file()))?;
     }
     let (log, wall) = read_log(&run)?;
-    if checkpoints(&run).is_empty() {
-        return Err(format!("{}: no checkpoints (checkpoints/step_*)", run.display()).into());
-    }
+    let last = last_checkpoints(&run, 5)?;
     eprintln!("evaluating {} ...", run.display());
     let model = evaluate(
         &[run.join("model")],
@@ -193,8 +191,6 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         args.heldout,
         false,
     )?;
-    let last: Vec<PathBuf> =
-        checkpoints(&run).iter().rev().take(5).rev().map(|&s| checkpoint_dir(&run, s)).collect();
     let last_5_checkpoints =
         evaluate(&last, &args.task, args.checkpoint_episodes, EVAL_SEED_OFFSET, 0, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
