@@ -289,6 +289,25 @@ pub fn checkpoints(run: &Path) -> Vec<usize> {
     steps
 }
 
+/// A run's `log.jsonl`, one [`StepLog`] per line (lines that do not parse are skipped).
+pub fn read_log(run: &Path) -> Result<Vec<StepLog>, TrainError> {
+    let path = run.join("log.jsonl");
+    let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
+    Ok(text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect())
+}
+
+/// The training time of a log: its `seconds` restart at every resumption, so the segments are summed.
+pub fn wall_seconds(log: &[StepLog]) -> f64 {
+    let (mut wall, mut previous) = (0.0, 0.0);
+    for line in log {
+        if line.seconds < previous {
+            wall += previous;
+        }
+        previous = line.seconds;
+    }
+    wall + previous
+}
+
 /// The policy folders of a run's last `n` checkpoints (at least 1), oldest first; an error naming the
 /// run when it has none.
 pub fn last_checkpoints(run: &Path, n: usize) -> Result<Vec<PathBuf>, TrainError> {
@@ -387,13 +406,8 @@ pub fn train_on(
         rng = ChaCha8Rng::from_seed(state.rng_seed);
         rng.set_word_pos(state.rng_word_pos);
         start = state.step;
-        if let Ok(text) = std::fs::read_to_string(&log_path) {
-            log = text
-                .lines()
-                .filter_map(|l| serde_json::from_str::<StepLog>(l).ok())
-                .filter(|l| l.step < start)
-                .collect();
-        }
+        log = read_log(run).unwrap_or_default();
+        log.retain(|l| l.step < start);
     }
     let mut log_file = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
     for line in &log {

@@ -10,7 +10,7 @@ use sgrv2::eval::EVAL_SEED_OFFSET;
 use sgrv2::model::Policy;
 use sgrv2::sim::task_by_name;
 use sgrv2::train::StepLog;
-use sgrv2::train::trainer::last_checkpoints;
+use sgrv2::train::trainer::{last_checkpoints, read_log, wall_seconds};
 use sha2::{Digest, Sha256};
 use std::error::Error;
 use std::fmt::Write as _;
@@ -51,22 +51,6 @@ struct ShippedEval {
 fn sha256(path: &Path) -> Result<String, Box<dyn Error>> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
-}
-
-/// The run's log and its wall time (the sum over resumed segments).
-fn read_log(run: &Path) -> Result<(Vec<StepLog>, f64), Box<dyn Error>> {
-    let path = run.join("log.jsonl");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let log: Vec<StepLog> = text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect();
-    let mut wall = 0.0;
-    let mut previous = 0.0;
-    for line in &log {
-        if line.seconds < previous {
-            wall += previous;
-        }
-        previous = line.seconds;
-    }
-    Ok((log, wall + previous))
 }
 
 fn copy(from: &Path, to: &Path) -> Result<(), Box<dyn Error>> {
@@ -180,7 +164,8 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     if !run.join("model").join("model.safetensors").is_file() {
         train::run(&train::shipped(&args.task, run.clone(), run.join("log.jsonl").is_file()))?;
     }
-    let (log, wall) = read_log(&run)?;
+    let log = read_log(&run)?;
+    let wall = wall_seconds(&log);
     let last = last_checkpoints(&run, 5)?;
     eprintln!("evaluating {} ...", run.display());
     let model = evaluate(
