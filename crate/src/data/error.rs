@@ -126,4 +126,78 @@ pub enum DataError {
         /// Where the importer looked.
         searched: String,
     },
+    /// Bytes that are not a readable zip archive (or an entry that cannot be inflated).
+    #[error("{file}: not a readable zip archive: {reason}")]
+    Zip {
+        /// The archive (and entry, where one is at fault).
+        file: String,
+        /// What the zip reader said.
+        reason: String,
+    },
+    /// A zip archive that expands to more than the importer takes.
+    #[error("{file}: expands to more than {limit} bytes ({size} bytes or more); refused")]
+    ArchiveTooLarge {
+        /// The archive.
+        file: String,
+        /// The uncompressed size found so far (from the archive's directory, or while inflating).
+        size: u64,
+        /// The largest total accepted.
+        limit: u64,
+    },
+    /// Bytes that are not a readable PLY file.
+    #[error("{file}: not a readable PLY file: {reason}")]
+    Ply {
+        /// The PLY path.
+        file: String,
+        /// What the parser said.
+        reason: String,
+    },
+    /// Bytes that are not a readable PCD file.
+    #[error("{file}: not a readable PCD file: {reason}")]
+    Pcd {
+        /// The PCD path.
+        file: String,
+        /// What is wrong, with the line or field at fault.
+        reason: String,
+    },
+    /// Bytes that are not readable JSON.
+    #[error("{file}: not readable JSON: {reason}")]
+    Json {
+        /// The JSON path.
+        file: String,
+        /// What the parser said (with line and column).
+        reason: String,
+    },
+    /// A point cloud file without a single finite point.
+    #[error("{file}: no finite point (of {total} in the file)")]
+    NoPoints {
+        /// The point cloud path.
+        file: String,
+        /// Points the file declares.
+        total: usize,
+    },
+    /// Two files of one scan whose sizes disagree.
+    #[error("{file} is {width} x {height}, but {other} is {other_width} x {other_height}")]
+    SizeMismatch {
+        /// The file whose size is at fault.
+        file: String,
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+        /// The file it is compared with (an image, or the camera JSON's `width` / `height`).
+        other: String,
+        /// That file's width.
+        other_width: u32,
+        /// That file's height.
+        other_height: u32,
+    },
+    /// Dropped files that are not a scan the importer reads.
+    #[error("{files}: {reason} (accepted: {accepted})", accepted = crate::data::scan::ACCEPTED_SCANS)]
+    UnsupportedScan {
+        /// The files given (the first few, by path).
+        files: String,
+        /// Why they are not a scan.
+        reason: String,
+    },
 }
