@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what the tests need, skipping whatever is already in place: Debian's chromium and
-# chromium-driver (headless browser tests), a C toolchain, mesa-vulkan-drivers when the native wgpu
+# chromium-driver (headless browser tests), a C toolchain, Node and npm, mesa-vulkan-drivers when the native wgpu
 # test is asked for, rustfmt and clippy, the wasm32 target, wasm-pack, and wasm-bindgen-cli at the
 # exact version of the wasm-bindgen crate in Cargo.lock (wasm-pack would otherwise try GitHub).
 set -euo pipefail
@@ -15,6 +15,9 @@ packages=()
 command -v chromium >/dev/null || packages+=(chromium)
 command -v chromedriver >/dev/null || packages+=(chromium-driver)
 command -v cc >/dev/null || packages+=(build-essential pkg-config)
+# Node and npm: the demo site's server, wasm-opt (npm's binaryen) and the end-to-end test (playwright-core).
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 if [ -n "${SGRV2_TEST_WGPU:-}" ] && ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1; then
   packages+=(mesa-vulkan-drivers)
 fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of the project: formatting and lints, the native tests (unit, integration against the
-# real RLBench episodes in ../shared, the command line), and the wasm tests in headless Chromium.
+# real RLBench episodes in ../shared, the command line), the wasm tests of the crate and of the page's
+# bindings in headless Chromium, and the end-to-end test of the built demo page (Playwright).
 # On a fresh machine it first installs what it needs (Debian's chromium + chromedriver, the wasm32
 # target, wasm-pack, wasm-bindgen-cli at the lockfile's version); later runs find them in place.
 #
@@ -28,6 +29,7 @@ cargo fmt --all -- --check
 
 step "clippy"
 cargo clippy --workspace --all-targets --features sgrv2/cli --release -- -D warnings
+cargo clippy -p sgrv2-web --all-targets --target wasm32-unknown-unknown --release -- -D warnings
 
 step "native tests (release)"
 cargo test --workspace --features sgrv2/cli --release
@@ -39,7 +41,18 @@ if [ -n "${SGRV2_TEST_WGPU:-}" ]; then
   cargo test -p sgrv2 --features wgpu --release --test wgpu_network
 fi
 
-step "wasm tests in headless Chromium"
-(cd crate && wasm-pack test --headless --chrome --release --test wasm_browser --test wasm_network)
+step "wasm tests in headless Chromium: the crate"
+# With the page's features (webgpu), so this build of the burn stack is the one the page's tests and
+# the site reuse.
+(cd crate && wasm-pack test --headless --chrome --release --features webgpu --test wasm_browser --test wasm_network)
+
+step "wasm tests in headless Chromium: the page's bindings"
+(cd web && wasm-pack test --headless --chrome --release)
+
+step "the demo site (scripts/build-site.sh)"
+"$root/scripts/build-site.sh"
+
+step "end-to-end test of the page (Playwright, headless Chromium)"
+node --test web/tests/e2e.mjs
 
 step "all tests passed in $((SECONDS - start)) s"

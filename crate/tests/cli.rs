@@ -217,3 +217,37 @@ fn eval_json_reports_the_shipped_model_and_train_names_bad_options() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/model"));
 }
+
+#[test]
+fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
+    let models = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let dir = std::env::temp_dir().join(format!("sgrv2-site-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let m = models.to_str().unwrap();
+    let out = sgrv2(&["site", "--out", d, "--models", m]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["defaultTask"], "push_button");
+    let tasks = manifest["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 8);
+    for task in tasks {
+        let name = task["task"].as_str().unwrap();
+        let weights = dir.join(task["model"].as_str().unwrap()).join("model.safetensors");
+        assert_eq!(
+            std::fs::metadata(&weights).unwrap().len(),
+            task["modelBytes"].as_u64().unwrap()
+        );
+        let zip = std::fs::read(dir.join(task["episode"].as_str().unwrap())).unwrap();
+        assert_eq!(zip.len() as u64, task["episodeBytes"].as_u64().unwrap());
+        let files = sgrv2::data::files_from_zip(&zip, name).unwrap();
+        let found = sgrv2::data::find_episodes(&files);
+        assert_eq!(found.len(), 1, "{name}");
+        assert_eq!(found[0].task.as_deref(), Some(name));
+        let episode = sgrv2::data::import_episode(&files, &found[0]).unwrap();
+        assert!(sgrv2::data::discover_keyframes(&episode).len() >= 2, "{name}");
+    }
+    let out = sgrv2(&["site", "--out", d, "--models", m, "--default-task", "fly"]);
+    assert!(String::from_utf8(out.stderr).unwrap().contains("--default-task fly"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

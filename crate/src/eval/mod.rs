@@ -5,7 +5,7 @@ pub mod closed_loop;
 pub mod offline;
 
 pub use closed_loop::{ClosedLoopReport, EpisodeOutcome, closed_loop};
-pub use offline::{KeyframeMetrics, OfflineReport, offline};
+pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline};
 
 /// The first seed of evaluation episodes: far from the training seeds (0, 1, ...).
 pub const EVAL_SEED_OFFSET: u64 = 100_000;

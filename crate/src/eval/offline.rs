@@ -2,7 +2,7 @@
 //! every keyframe, the policy's next keyframe against the demonstrated one — position error, rotation
 //! error, gripper and collision accuracy — per keyframe index and over all.
 
-use crate::data::{Episode, discover_keyframes, training_samples};
+use crate::data::{Episode, KeyframeAction, discover_keyframes, training_samples};
 use crate::model::{Policy, PolicyError};
 use serde::{Deserialize, Serialize};
 
@@ -21,13 +21,39 @@ pub struct KeyframeMetrics {
     pub collision_accuracy: f64,
 }
 
+/// How one predicted keyframe compares with the demonstrated one.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KeyframeError {
+    /// Distance between the positions (metres).
+    pub position_m: f64,
+    /// Geodesic angle between the rotations (degrees).
+    pub rotation_deg: f64,
+    /// Whether the gripper state is right.
+    pub gripper_right: bool,
+    /// Whether the collision flag is right.
+    pub collision_right: bool,
+}
+
+impl KeyframeError {
+    /// Compares `predicted` with `truth`.
+    pub fn between(predicted: &KeyframeAction, truth: &KeyframeAction) -> Self {
+        let (a, t) = (predicted, truth);
+        Self {
+            position_m: (0..3).map(|i| (a.position[i] - t.position[i]).powi(2)).sum::<f64>().sqrt(),
+            rotation_deg: a.rotation.angle_to(&t.rotation).to_degrees(),
+            gripper_right: a.gripper_open == t.gripper_open,
+            collision_right: a.ignore_collisions == t.ignore_collisions,
+        }
+    }
+}
+
 impl KeyframeMetrics {
-    fn add(&mut self, position: f64, rotation: f64, gripper: bool, collision: bool) {
+    fn add(&mut self, e: &KeyframeError) {
         self.count += 1;
-        self.position_error_m += position;
-        self.rotation_error_deg += rotation;
-        self.gripper_accuracy += f64::from(u8::from(gripper));
-        self.collision_accuracy += f64::from(u8::from(collision));
+        self.position_error_m += e.position_m;
+        self.rotation_error_deg += e.rotation_deg;
+        self.gripper_accuracy += f64::from(u8::from(e.gripper_right));
+        self.collision_accuracy += f64::from(u8::from(e.collision_right));
     }
 
     fn finish(mut self) -> Self {
@@ -49,30 +75,35 @@ pub struct OfflineReport {
     pub per_keyframe: Vec<KeyframeMetrics>,
 }
 
+impl OfflineReport {
+    /// The report of `(keyframe index, error)` pairs.
+    pub fn from_errors(errors: impl IntoIterator<Item = (usize, KeyframeError)>) -> Self {
+        let mut overall = KeyframeMetrics::default();
+        let mut per_keyframe: Vec<KeyframeMetrics> = Vec::new();
+        for (step, error) in errors {
+            overall.add(&error);
+            if per_keyframe.len() <= step {
+                per_keyframe.resize(step + 1, KeyframeMetrics::default());
+            }
+            per_keyframe[step].add(&error);
+        }
+        Self {
+            overall: overall.finish(),
+            per_keyframe: per_keyframe.into_iter().map(KeyframeMetrics::finish).collect(),
+        }
+    }
+}
+
 /// Compares `policy`'s keyframes with `episodes`' (no demo augmentation: the start frame and each
 /// keyframe are the inputs).
 pub fn offline(policy: &Policy, episodes: &[Episode]) -> Result<OfflineReport, PolicyError> {
-    let mut overall = KeyframeMetrics::default();
-    let mut per_keyframe: Vec<KeyframeMetrics> = Vec::new();
+    let mut errors = Vec::new();
     for episode in episodes {
         let keyframes = discover_keyframes(episode);
         for sample in training_samples(episode, &keyframes, None) {
             let p = policy.predict(&episode.frames[sample.frame], sample.step)?;
-            let (a, t) = (&p.action, &sample.action);
-            let position =
-                (0..3).map(|i| (a.position[i] - t.position[i]).powi(2)).sum::<f64>().sqrt();
-            let rotation = a.rotation.angle_to(&t.rotation).to_degrees();
-            let (g, c) =
-                (a.gripper_open == t.gripper_open, a.ignore_collisions == t.ignore_collisions);
-            overall.add(position, rotation, g, c);
-            if per_keyframe.len() <= sample.step {
-                per_keyframe.resize(sample.step + 1, KeyframeMetrics::default());
-            }
-            per_keyframe[sample.step].add(position, rotation, g, c);
+            errors.push((sample.step, KeyframeError::between(&p.action, &sample.action)));
         }
     }
-    Ok(OfflineReport {
-        overall: overall.finish(),
-        per_keyframe: per_keyframe.into_iter().map(KeyframeMetrics::finish).collect(),
-    })
+    Ok(OfflineReport::from_errors(errors))
 }

@@ -282,14 +282,23 @@ impl Policy {
 
     fn prepare(&self, obs: &Observation, step: usize) -> Result<Prepared, PolicyError> {
         let t = Instant::now();
+        let cropped = obs.point_cloud(&self.config.bounds)?;
+        self.prepare_cropped(cropped, proprioception(obs, step), t)
+    }
+
+    /// Down-samples and normalizes a cloud already cropped to the bounds; `t` is when the crop began.
+    fn prepare_cropped(
+        &self,
+        cropped: PointCloud,
+        proprio: [f32; 4],
+        t: Instant,
+    ) -> Result<Prepared, PolicyError> {
         let bounds = &self.config.bounds;
-        let cropped = obs.point_cloud(bounds)?;
         let cloud = cropped.select(&self.config.sampling.sample(&cropped.xyz));
         let xyz: Vec<f32> =
             cloud.xyz.iter().flat_map(|p| bounds.normalize(p.map(f64::from))).collect();
         let rgb: Vec<f32> =
             cloud.rgb.iter().flatten().map(|&c| f32::from(c) / 255.0 * 2.0 - 1.0).collect();
-        let proprio = proprioception(obs, step);
         let crop_and_sampling_ms = elapsed_ms(t);
         let t = Instant::now();
         let input = NetworkInput::from_arrays(
@@ -302,6 +311,31 @@ impl Policy {
             &self.device,
         )?;
         Ok(Prepared { cloud, input, crop_and_sampling_ms, index_plan_ms: elapsed_ms(t) })
+    }
+
+    /// Crops a world-frame point cloud (a scan: PLY, PCD, or fused RGB-D) to the bounds, or names
+    /// `source` when no point is inside.
+    fn prepare_cloud(
+        &self,
+        cloud: &PointCloud,
+        proprio: [f32; 4],
+        source: &str,
+    ) -> Result<Prepared, PolicyError> {
+        let t = Instant::now();
+        let bounds = &self.config.bounds;
+        let inside: Vec<u32> = (0..cloud.len() as u32)
+            .filter(|&i| bounds.contains(cloud.xyz[i as usize].map(f64::from)))
+            .collect();
+        if inside.is_empty() {
+            return Err(DataError::EmptyCloud {
+                source_name: source.into(),
+                min: bounds.min,
+                max: bounds.max,
+                total: cloud.len(),
+            }
+            .into());
+        }
+        self.prepare_cropped(cloud.select(&inside), proprio, t)
     }
 
     fn finish(&self, prepared: Prepared, raw: Raw, network_ms: f64) -> Prediction {
@@ -352,6 +386,43 @@ impl Policy {
     /// the CPU backend, or native wgpu).
     pub fn predict(&self, obs: &Observation, step: usize) -> Result<Prediction, PolicyError> {
         let prepared = self.prepare(obs, step)?;
+        self.run(prepared)
+    }
+
+    /// Predicts from a world-frame point cloud (`source` names it in errors) with the proprioception
+    /// `[gripper open, finger 1, finger 2, timestep]` (see [`proprioception`]); synchronous reads.
+    pub fn predict_cloud(
+        &self,
+        cloud: &PointCloud,
+        proprio: [f32; 4],
+        source: &str,
+    ) -> Result<Prediction, PolicyError> {
+        let prepared = self.prepare_cloud(cloud, proprio, source)?;
+        self.run(prepared)
+    }
+
+    /// [`Policy::predict_cloud`] with asynchronous reads.
+    pub async fn predict_cloud_async(
+        &self,
+        cloud: &PointCloud,
+        proprio: [f32; 4],
+        source: &str,
+    ) -> Result<Prediction, PolicyError> {
+        let prepared = self.prepare_cloud(cloud, proprio, source)?;
+        self.run_async(prepared).await
+    }
+
+    /// [`Policy::predict`] with asynchronous reads, as WebGPU in the browser requires.
+    pub async fn predict_async(
+        &self,
+        obs: &Observation,
+        step: usize,
+    ) -> Result<Prediction, PolicyError> {
+        let prepared = self.prepare(obs, step)?;
+        self.run_async(prepared).await
+    }
+
+    fn run(&self, prepared: Prepared) -> Result<Prediction, PolicyError> {
         let t = Instant::now();
         let out = self.model.forward(&prepared.input);
         let values = out
@@ -363,13 +434,7 @@ impl Policy {
         Ok(self.finish(prepared, raw_from(values), network_ms))
     }
 
-    /// [`Policy::predict`] with asynchronous reads, as WebGPU in the browser requires.
-    pub async fn predict_async(
-        &self,
-        obs: &Observation,
-        step: usize,
-    ) -> Result<Prediction, PolicyError> {
-        let prepared = self.prepare(obs, step)?;
+    async fn run_async(&self, prepared: Prepared) -> Result<Prediction, PolicyError> {
         let t = Instant::now();
         let out = self.model.forward(&prepared.input);
         let mut values = Vec::with_capacity(9);

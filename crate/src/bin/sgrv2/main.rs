@@ -8,6 +8,7 @@ mod info;
 mod inspect;
 mod predict;
 mod ship;
+mod site;
 mod study;
 mod train;
 
@@ -43,6 +44,8 @@ enum Command {
     /// The paper's experiments on the suite: `ablations` (Table 3) and `demos` (sample efficiency).
     #[command(subcommand)]
     Study(study::Study),
+    /// The demo page's data: the shipped models, a sample episode per task, a manifest.
+    Site(site::Args),
     /// Benchmarks that print tables.
     #[command(subcommand)]
     Bench(bench::Bench),
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
         Command::Ship(args) => ship::run(&args),
+        Command::Site(args) => site::run(&args),
         Command::Study(s) => study::run(&s),
         Command::Bench(b) => bench::run(&b),
     };

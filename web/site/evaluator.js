@@ -1,0 +1,135 @@
+// The evaluator: a model (or all) over its bundled sample episode (offline errors) and over N fresh
+// closed-loop seeds of its task (from 100,000, the seeds `sgrv2 eval` uses), with a progress bar, a
+// table in the paper's style, a chart, and JSON / CSV downloads.
+import { showProgress } from './fetch.js';
+
+const SEED_OFFSET = 100000;
+const SVG = 'http://www.w3.org/2000/svg';
+
+function svg(tag, attributes, text) {
+  const element = document.createElementNS(SVG, tag);
+  for (const [k, v] of Object.entries(attributes)) element.setAttribute(k, v);
+  if (text !== undefined) element.textContent = text;
+  return element;
+}
+
+export class Evaluator {
+  constructor({ engine, manifest, ensureTask, api, action, $ }) {
+    Object.assign(this, { engine, manifest, ensureTask, api, action, $ });
+    this.results = null;
+    $('eval-run').addEventListener('click', () => this.run().catch(() => {}));
+    $('eval-json').addEventListener('click', () => this.download('json'));
+    $('eval-csv').addEventListener('click', () => this.download('csv'));
+  }
+
+  // options: {models: 'selected' | 'all', seeds: N}; defaults from the form.
+  run(options = {}) {
+    const $ = this.$;
+    const which = options.models ?? $('eval-models').value;
+    const seeds = Math.max(1, Math.min(200, Math.floor(options.seeds ?? Number($('eval-seeds').value) ?? 5)));
+    if (!Number.isFinite(seeds)) return Promise.reject(new Error(`closed-loop seeds: ${$('eval-seeds').value} is not a number`));
+    const tasks = which === 'all' ? this.manifest.tasks.map((t) => t.task) : [this.api.task];
+    return this.action(async () => {
+      const progress = $('eval-progress');
+      const total = tasks.length * (seeds + 1);
+      let done = 0;
+      const rows = [];
+      const started = performance.now();
+      for (const task of tasks) {
+        showProgress(progress, done, total, `${task}: loading`);
+        await this.ensureTask(task);
+        showProgress(progress, done, total, `${task}: offline errors on the sample episode`);
+        const offline = await this.engine.call('evalOffline', task, `sample:${task}`);
+        done += 1;
+        const episodes = [];
+        for (let k = 0; k < seeds; k++) {
+          showProgress(progress, done, total, `${task}: closed-loop seed ${SEED_OFFSET + k} (${k + 1} of ${seeds})`);
+          episodes.push(await this.engine.call('evalClosedLoop', task, task, SEED_OFFSET + k));
+          done += 1;
+        }
+        const successes = episodes.filter((e) => e.success).length;
+        rows.push({ task, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.per_keyframe });
+      }
+      showProgress(progress, total, total, `done in ${((performance.now() - started) / 1000).toFixed(1)} s`);
+      this.results = {
+        backend: this.api.backend,
+        seedsPerTask: seeds,
+        firstSeed: SEED_OFFSET,
+        average: rows.reduce((s, r) => s + r.successRate, 0) / rows.length,
+        tasks: rows,
+      };
+      this.api.lastEvaluation = this.results;
+      this.render();
+      return this.results;
+    });
+  }
+
+  render() {
+    const r = this.results;
+    const table = document.createElement('table');
+    table.className = 'results';
+    const head = document.createElement('tr');
+    for (const h of ['task', 'success %', 'position error', 'rotation error', 'gripper', 'collision']) {
+      head.append(Object.assign(document.createElement('th'), { textContent: h }));
+    }
+    table.append(head);
+    for (const row of r.tasks) {
+      const tr = document.createElement('tr');
+      const o = row.offline;
+      for (const cell of [row.task, (row.successRate * 100).toFixed(0), `${(o.position_error_m * 100).toFixed(1)} cm`,
+        `${o.rotation_error_deg.toFixed(1)}°`, `${(o.gripper_accuracy * 100).toFixed(0)} %`, `${(o.collision_accuracy * 100).toFixed(0)} %`]) {
+        tr.append(Object.assign(document.createElement('td'), { textContent: cell }));
+      }
+      table.append(tr);
+    }
+    const avg = document.createElement('tr');
+    avg.className = 'average';
+    for (const cell of ['average', (r.average * 100).toFixed(1), '', '', '', '']) {
+      avg.append(Object.assign(document.createElement('td'), { textContent: cell }));
+    }
+    table.append(avg);
+    const caption = document.createElement('caption');
+    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per task (from ${r.firstSeed}); offline errors on the sample episode; ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
+    table.prepend(caption);
+    this.$('eval-results').replaceChildren(table, this.chart());
+    this.$('eval-downloads').hidden = false;
+  }
+
+  chart() {
+    const rows = this.results.tasks;
+    const [w, barH, gap, left] = [360, 16, 6, 170];
+    const h = rows.length * (barH + gap) + 24;
+    const chart = svg('svg', { viewBox: `0 0 ${w} ${h}`, class: 'chart', role: 'img', 'aria-label': 'closed-loop success per task' });
+    rows.forEach((row, i) => {
+      const y = i * (barH + gap);
+      chart.append(svg('text', { x: left - 6, y: y + barH - 4, 'text-anchor': 'end' }, row.task));
+      chart.append(svg('rect', { x: left, y, width: w - left - 40, height: barH, class: 'track' }));
+      chart.append(svg('rect', { x: left, y, width: (w - left - 40) * row.successRate, height: barH, class: 'fill' }));
+      chart.append(svg('text', { x: w - 36, y: y + barH - 4 }, `${(row.successRate * 100).toFixed(0)} %`));
+    });
+    chart.append(svg('text', { x: left, y: h - 4 }, 'closed-loop success'));
+    return chart;
+  }
+
+  download(kind) {
+    if (!this.results) return;
+    let text;
+    if (kind === 'json') {
+      text = JSON.stringify(this.results, null, 2);
+    } else {
+      const lines = ['task,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
+      for (const r of this.results.tasks) {
+        const o = r.offline;
+        lines.push([r.task, r.successRate, r.seeds.length, o.position_error_m, o.rotation_error_deg, o.gripper_accuracy, o.collision_accuracy].join(','));
+      }
+      lines.push(`average,${this.results.average},,,,,`);
+      text = `${lines.join('\n')}\n`;
+    }
+    const blob = new Blob([text], { type: kind === 'json' ? 'application/json' : 'text/csv' });
+    const link = document.createElement('a');
+    link.href = URL.createObjectURL(blob);
+    link.download = `sgrv2-evaluation.${kind}`;
+    link.click();
+    setTimeout(() => URL.revokeObjectURL(link.href), 1000);
+  }
+}

@@ -1,0 +1,65 @@
+// The text panels beside the view: the prediction against the truth with its errors, and the time of
+// every stage.
+const fmt = (values, digits = 3) => values.map((v) => v.toFixed(digits)).join(', ');
+
+function row(label, ...cells) {
+  const tr = document.createElement('tr');
+  tr.append(Object.assign(document.createElement('th'), { textContent: label }));
+  for (const cell of cells) {
+    const td = document.createElement('td');
+    if (cell instanceof Node) td.append(cell);
+    else td.textContent = cell;
+    tr.append(td);
+  }
+  return tr;
+}
+
+function verdict(right) {
+  return Object.assign(document.createElement('span'), {
+    textContent: right ? 'right' : 'wrong',
+    className: right ? 'right' : 'wrong',
+  });
+}
+
+export function formatError(error) {
+  return `${(error.position_m * 100).toFixed(1)} cm, ${error.rotation_deg.toFixed(1)}°`;
+}
+
+export function predictionCard(p) {
+  const table = document.createElement('table');
+  const head = row('', 'predicted', ...(p.truth ? ['demonstrated'] : []));
+  const a = p.action;
+  const t = p.truth;
+  table.append(
+    head,
+    row('position (m)', fmt(a.position), ...(t ? [fmt(t.position)] : [])),
+    row('quaternion', fmt(a.quaternion), ...(t ? [fmt(t.quaternion)] : [])),
+    row('gripper', `${a.gripperOpen ? 'open' : 'closed'} (p open ${p.gripperOpenProbability.toFixed(2)})`, ...(t ? [t.gripperOpen ? 'open' : 'closed'] : [])),
+    row('collisions', `${a.ignoreCollisions ? 'ignored' : 'avoided'} (p ignore ${p.ignoreCollisionsProbability.toFixed(2)})`, ...(t ? [t.ignoreCollisions ? 'ignored' : 'avoided'] : [])),
+  );
+  if (p.error) {
+    table.append(
+      row('position error', `${(p.error.position_m * 100).toFixed(2)} cm`),
+      row('rotation error', `${p.error.rotation_deg.toFixed(1)}°`),
+      row('gripper', verdict(p.error.gripper_right)),
+      row('collision flag', verdict(p.error.collision_right)),
+    );
+  }
+  if (p.fitOffset) table.append(row('in the scan\'s frame', fmt(p.positionInScanFrame)));
+  const caption = document.createElement('caption');
+  caption.textContent = `${p.source} — model ${p.model} on ${p.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${p.points.length / 3} points`;
+  table.prepend(caption);
+  return table;
+}
+
+export function timingsTable(t) {
+  const total = t.cropAndSamplingMs + t.indexPlanMs + t.networkMs + t.decodeActionMs;
+  return [
+    row('decode input (once)', `${t.decodeMs.toFixed(1)} ms`),
+    row('crop + sampling', `${t.cropAndSamplingMs.toFixed(1)} ms`),
+    row('index plan (FPS, ball query, 3-NN)', `${t.indexPlanMs.toFixed(1)} ms`),
+    row('network', `${t.networkMs.toFixed(1)} ms`),
+    row('decode action', `${t.decodeActionMs.toFixed(2)} ms`),
+    row('prediction total', `${total.toFixed(1)} ms`),
+  ];
+}

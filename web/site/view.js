@@ -1,0 +1,162 @@
+// The 3-D view: the wasm Viewer on the canvas, pointer controls, the colour modes, the votes, the
+// fit toggle, the camera images. It redraws only when something changed.
+import { Viewer, weightColors, viridisCss } from './pkg/sgrv2_web.js';
+
+const VOTES = 32;
+
+export class View {
+  constructor(canvas, camerasElement, bounds) {
+    this.canvas = canvas;
+    this.camerasElement = camerasElement;
+    this.bounds = bounds;
+    this.viewer = new Viewer(canvas);
+    this.prediction = null;
+    this.colorMode = 'rgb';
+    this.showVotes = false;
+    this.fitApplied = true;
+    this.frameRequested = false;
+    this.drawn = 0;
+    document.getElementById('scale-bar').style.background = viridisCss();
+    this.bindPointer();
+    new ResizeObserver(() => this.resize()).observe(canvas);
+    this.resize();
+  }
+
+  bindPointer() {
+    let last = null;
+    this.canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+    this.canvas.addEventListener('pointerdown', (e) => {
+      last = { x: e.clientX, y: e.clientY, pan: e.shiftKey || e.button === 2 };
+      this.canvas.setPointerCapture(e.pointerId);
+    });
+    this.canvas.addEventListener('pointermove', (e) => {
+      if (!last) return;
+      const [dx, dy] = [e.clientX - last.x, e.clientY - last.y];
+      last.x = e.clientX;
+      last.y = e.clientY;
+      if (last.pan) this.viewer.pan(dx, dy);
+      else this.viewer.orbit(dx, dy);
+      this.requestFrame();
+    });
+    const end = () => { last = null; };
+    this.canvas.addEventListener('pointerup', end);
+    this.canvas.addEventListener('pointercancel', end);
+    this.canvas.addEventListener('wheel', (e) => {
+      e.preventDefault();
+      this.viewer.zoom(e.deltaY);
+      this.requestFrame();
+    }, { passive: false });
+  }
+
+  resize() {
+    const ratio = window.devicePixelRatio || 1;
+    const width = Math.max(1, Math.round(this.canvas.clientWidth * ratio));
+    const height = Math.max(1, Math.round(this.canvas.clientHeight * ratio));
+    if (this.canvas.width !== width || this.canvas.height !== height) {
+      this.canvas.width = width;
+      this.canvas.height = height;
+    }
+    this.viewer.resize(width, height);
+    this.requestFrame();
+  }
+
+  resetView() {
+    this.viewer.resetView();
+    this.requestFrame();
+  }
+
+  requestFrame() {
+    if (this.frameRequested) return;
+    this.frameRequested = true;
+    requestAnimationFrame(() => {
+      this.frameRequested = false;
+      this.viewer.render();
+      this.drawn += 1;
+      this.onDrawn?.();
+    });
+  }
+
+  // The offset to subtract to show the scan in its own frame (zero when fitted or not a scan).
+  shift() {
+    const offset = this.prediction?.fitOffset;
+    return offset && !this.fitApplied ? offset : [0, 0, 0];
+  }
+
+  show(prediction) {
+    this.prediction = prediction;
+    const [sx, sy, sz] = this.shift();
+    const shifted = (xyz) => Float32Array.from(xyz, (v, i) => v - [sx, sy, sz][i % 3]);
+    this.viewer.setPoints(shifted(prediction.points), prediction.colors);
+    const pose = (a) => (a ? [a.position[0] - sx, a.position[1] - sy, a.position[2] - sz, ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
+    this.viewer.setGrippers(new Float64Array(pose(prediction.action)), new Float64Array(pose(prediction.truth)));
+    this.viewer.setBounds(
+      new Float64Array(this.bounds.min.map((v, i) => v - [sx, sy, sz][i])),
+      new Float64Array(this.bounds.max.map((v, i) => v - [sx, sy, sz][i])),
+    );
+    this.applyColors();
+    this.applyVotes();
+    this.showCameras(prediction.cameras);
+  }
+
+  setColorMode(mode) {
+    this.colorMode = mode;
+    this.applyColors();
+  }
+
+  setVotes(on) {
+    this.showVotes = on;
+    this.applyVotes();
+  }
+
+  setFitApplied(on) {
+    this.fitApplied = on;
+    if (this.prediction) this.show(this.prediction);
+  }
+
+  applyColors() {
+    const p = this.prediction;
+    document.getElementById('scale').hidden = this.colorMode === 'rgb';
+    if (!p) return;
+    const weights = p.weights[this.colorMode];
+    const usable = weights && weights.length * 3 === p.points.length;
+    this.viewer.setColors(this.colorMode === 'rgb' || !usable ? p.colors : weightColors(Float32Array.from(weights)));
+    this.requestFrame();
+  }
+
+  applyVotes() {
+    const p = this.prediction;
+    if (!p || !this.showVotes || p.targets.length !== p.points.length) {
+      this.viewer.setVotes(new Float32Array(0));
+      this.requestFrame();
+      return;
+    }
+    const w = p.weights.translation;
+    const order = [...w.keys()].sort((a, b) => w[b] - w[a]).slice(0, VOTES);
+    const [sx, sy, sz] = this.shift();
+    const s = [sx, sy, sz];
+    const segments = new Float32Array(order.length * 6);
+    order.forEach((i, k) => {
+      for (let a = 0; a < 3; a++) {
+        segments[k * 6 + a] = p.points[i * 3 + a] - s[a];
+        segments[k * 6 + 3 + a] = p.targets[i * 3 + a] - s[a];
+      }
+    });
+    this.viewer.setVotes(segments);
+    this.requestFrame();
+  }
+
+  showCameras(cameras) {
+    this.camerasElement.replaceChildren(...(cameras || []).map((camera) => {
+      const figure = document.createElement('figure');
+      const canvas = document.createElement('canvas');
+      canvas.width = camera.width;
+      canvas.height = camera.height;
+      const rgba = new Uint8ClampedArray(camera.rgba.buffer, camera.rgba.byteOffset, camera.rgba.byteLength);
+      canvas.getContext('2d').putImageData(new ImageData(rgba, camera.width, camera.height), 0, 0);
+      const caption = document.createElement('figcaption');
+      caption.textContent = camera.name;
+      figure.append(canvas, caption);
+      return figure;
+    }));
+  }
+}

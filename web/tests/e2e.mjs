@@ -1,0 +1,253 @@
+// End-to-end test of the demo page: serves web/dist, drives Debian's chromium (playwright-core) and
+// checks what a user sees — the first prediction drawn (canvas pixels), colour modes and keyframes,
+// a dropped PLY (outside the workspace: fitted), a real RLBench episode zipped at test time from
+// ../shared/rlbench, a garbage file's error and recovery, the closed loop and the evaluator, no
+// request leaving the site — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
+// within 1e-3. Screenshots and the measured figures go to web/e2e-output/.
+//
+//   node --test web/tests/e2e.mjs        (after scripts/build-site.sh)
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { mkdirSync, readdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { join, relative } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { zipSync } from 'fflate';
+import { serve } from '../serve.mjs';
+
+const web = fileURLToPath(new URL('..', import.meta.url));
+const dist = join(web, 'dist');
+const out = join(web, 'e2e-output');
+const shared = join(web, '..', '..', 'shared', 'rlbench');
+const ARGS = ['--no-sandbox', '--enable-unsafe-swiftshader', '--disable-background-networking',
+  '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'];
+const figures = {};
+
+let server;
+let origin;
+mkdirSync(out, { recursive: true });
+
+before(async () => {
+  assert.ok(statSync(join(dist, 'index.html')).isFile(), 'web/dist is missing: run scripts/build-site.sh first');
+  server = await serve(dist, 0);
+  origin = `http://127.0.0.1:${server.address().port}`;
+});
+
+after(() => {
+  server?.close();
+  writeFileSync(join(out, 'figures.json'), `${JSON.stringify(figures, null, 2)}\n`);
+  console.log('figures:', JSON.stringify(figures, null, 2));
+});
+
+async function open(browser, query) {
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const requests = [];
+  const errors = [];
+  page.on('request', (r) => requests.push(r));
+  page.on('pageerror', (e) => errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  await page.goto(`${origin}/?${query}`);
+  await page.waitForFunction(() => window.sgrv2 && (window.sgrv2.status === 'error' || window.sgrv2.firstPredictionMs !== null), null, { timeout: 120000 });
+  const status = await page.evaluate(() => window.sgrv2.status);
+  assert.notEqual(status, 'error', `the page failed to start: ${await page.evaluate(() => window.sgrv2.lastError)}`);
+  return { page, requests, errors };
+}
+
+// Fraction of the view's pixels that are not the background, and how many distinct colours.
+async function canvasStats(page) {
+  return page.evaluate(() => {
+    const canvas = document.getElementById('view');
+    const copy = Object.assign(document.createElement('canvas'), { width: canvas.width, height: canvas.height });
+    const ctx = copy.getContext('2d');
+    ctx.drawImage(canvas, 0, 0);
+    const { data } = ctx.getImageData(0, 0, copy.width, copy.height);
+    let drawn = 0;
+    const colours = new Set();
+    let hash = 0;
+    for (let i = 0; i < data.length; i += 4) {
+      const [r, g, b] = [data[i], data[i + 1], data[i + 2]];
+      if (Math.abs(r - 247) + Math.abs(g - 247) + Math.abs(b - 250) > 12) drawn += 1;
+      colours.add((r >> 3) << 10 | (g >> 3) << 5 | (b >> 3));
+      hash = (hash * 31 + r + 7 * g + 13 * b) | 0;
+    }
+    return { drawn: drawn / (data.length / 4), colours: colours.size, hash };
+  });
+}
+
+async function nextFrame(page) {
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+}
+
+function plyInCameraFrame() {
+  // A 40 x 40 cm table patch with a red 6 cm box on it, 2.5 m in front of a camera (its own frame:
+  // z forward), so it misses the workspace (z up to 1.6 m) and must be fitted.
+  const lines = [];
+  for (let i = 0; i < 60; i++) {
+    for (let j = 0; j < 60; j++) lines.push(`${(i / 59 - 0.5) * 0.4} ${(j / 59 - 0.5) * 0.4} 2.5 200 190 170`);
+  }
+  for (let i = 0; i < 12; i++) {
+    for (let j = 0; j < 12; j++) {
+      for (const k of [0, 11]) lines.push(`${i * 0.005} ${j * 0.005} ${2.5 - k * 0.005} 220 30 30`);
+    }
+  }
+  const header = ['ply', 'format ascii 1.0', `element vertex ${lines.length}`, 'property float x', 'property float y',
+    'property float z', 'property uchar red', 'property uchar green', 'property uchar blue', 'end_header'];
+  return Buffer.from(`${header.join('\n')}\n${lines.join('\n')}\n`);
+}
+
+function zipRealEpisode() {
+  const episode = join(shared, 'reach_target', 'variation0', 'episodes', 'episode0');
+  const files = {};
+  const walk = (dir) => {
+    for (const name of readdirSync(dir)) {
+      const path = join(dir, name);
+      if (statSync(path).isDirectory()) walk(path);
+      else files[`reach_target/variation0/episodes/episode0/${relative(episode, path)}`] = readFileSync(path);
+    }
+  };
+  walk(episode);
+  const path = join(out, 'reach_target_episode0.zip');
+  writeFileSync(path, zipSync(files, { level: 0 }));
+  return path;
+}
+
+test('the page on the CPU backend: first prediction, view, timeline, drops, errors, closed loop, evaluator', async () => {
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: ARGS });
+  try {
+    const { page, requests, errors } = await open(browser, 'backend=cpu');
+    const api = await page.evaluate(() => ({ ...window.sgrv2 }));
+    figures.cpuFirstPredictionMs = Math.round(api.firstPredictionMs);
+    assert.equal(api.backend, 'cpu');
+    assert.equal(api.status, 'ready');
+    assert.equal(api.lastPrediction.points, 1024);
+    assert.ok(api.lastPrediction.error.position_m < 0.2, `first keyframe off by ${api.lastPrediction.error.position_m} m`);
+    const rgb = await canvasStats(page);
+    assert.ok(rgb.drawn > 0.02 && rgb.colours > 20, `the view looks blank: ${JSON.stringify(rgb)}`);
+    const cameras = await page.locator('#cameras canvas').count();
+    assert.equal(cameras, 4, 'the four camera images');
+    await page.screenshot({ path: join(out, 'page-rgb.png') });
+
+    // Bytes of the first load: the wasm, one model, one episode, the page.
+    const sizes = await Promise.all(requests.map(async (r) => {
+      const s = await r.sizes().catch(() => null);
+      return { url: r.url(), bytes: s ? s.responseBodySize + s.responseHeadersSize : 0 };
+    }));
+    figures.firstLoadBytes = sizes.reduce((sum, s) => sum + s.bytes, 0);
+    figures.firstLoadRequests = sizes.length;
+
+    await page.selectOption('#color-mode', 'translation');
+    await nextFrame(page);
+    const weights = await canvasStats(page);
+    assert.notEqual(weights.hash, rgb.hash, 'the weight colours changed the view');
+    assert.ok(await page.locator('#scale').isVisible(), 'the colour scale is shown');
+    await page.check('#votes');
+    await nextFrame(page);
+    await page.screenshot({ path: join(out, 'page-weights.png') });
+
+    const first = api.lastPrediction.source;
+    await page.locator('#timeline button').nth(1).click();
+    await page.waitForFunction((s) => window.sgrv2.lastPrediction.source !== s && window.sgrv2.status === 'ready', first);
+    const second = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.ok(second.error, 'the second keyframe has its errors');
+
+    // A PLY dropped on the window, in its camera's frame: fitted into the workspace.
+    const ply = plyInCameraFrame();
+    await page.evaluate(async (bytes) => {
+      const transfer = new DataTransfer();
+      transfer.items.add(new File([new Uint8Array(bytes)], 'table_scan.ply'));
+      window.dispatchEvent(new DragEvent('drop', { dataTransfer: transfer, bubbles: true, cancelable: true }));
+    }, [...ply]);
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.source.includes('table_scan.ply'), null, { timeout: 60000 });
+    const scan = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.ok(scan.fitOffset, 'the camera-frame cloud was fitted');
+    assert.ok(await page.locator('#fit-toggle').isVisible(), 'the fit is shown and can be undone');
+    await nextFrame(page);
+    const fitted = await canvasStats(page);
+    await page.uncheck('#fit');
+    await nextFrame(page);
+    const unfitted = await canvasStats(page);
+    assert.notEqual(unfitted.hash, fitted.hash, 'undoing the fit moves the scan in the view');
+    await page.check('#fit');
+    await page.screenshot({ path: join(out, 'page-ply.png') });
+
+    // A real RLBench episode, zipped now from ../shared, through the file picker.
+    await page.setInputFiles('#file-input', zipRealEpisode());
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.source.startsWith('reach_target'), null, { timeout: 120000 });
+    const real = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.ok(real.error, 'the real episode has its demonstrated keyframe');
+
+    // Garbage: a clear message, then the next valid file works.
+    const garbage = join(out, 'garbage.bin');
+    writeFileSync(garbage, Buffer.from('this is not a scan \u0000\u0001\u0002'));
+    const before = await page.evaluate(() => window.sgrv2.lastPrediction.source);
+    await page.setInputFiles('#file-input', garbage);
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastError?.includes('garbage.bin'), null, { timeout: 30000 });
+    assert.ok(await page.locator('#error').isVisible(), 'the error is shown');
+    assert.equal(await page.evaluate(() => window.sgrv2.lastPrediction.source), before, 'the last prediction is kept');
+    await page.evaluate((bytes) => window.sgrv2.predictFiles([{ path: 'again.ply', bytes: new Uint8Array(bytes) }]), [...ply]);
+    assert.ok((await page.evaluate(() => window.sgrv2.lastPrediction.source)).includes('again.ply'));
+    assert.ok(await page.locator('#error').isHidden(), 'the error is cleared');
+
+    // The closed loop in the page, on the sample task.
+    await page.evaluate(() => window.sgrv2.selectTask('push_button'));
+    await page.click('#sim-reset');
+    await page.waitForFunction(() => !document.getElementById('sim-run').disabled);
+    await page.click('#sim-run');
+    await page.waitForFunction(() => document.querySelector('#sim-log .success, #sim-log .failure'), null, { timeout: 120000 });
+    figures.closedLoopPushButtonSeed100000 = await page.locator('#sim-log li').last().textContent();
+    await page.screenshot({ path: join(out, 'page-closed-loop.png') });
+
+    // The evaluator on the selected model, 2 seeds.
+    const evaluation = await page.evaluate(() => window.sgrv2.evaluate({ models: 'selected', seeds: 2 }));
+    assert.equal(evaluation.tasks.length, 1);
+    assert.equal(evaluation.tasks[0].episodes.length, 2);
+    assert.ok(await page.locator('#eval-results table').isVisible());
+    assert.ok(await page.locator('#eval-results svg').isVisible());
+
+    // CPU latency of the network, 5 fresh predictions of the first keyframe.
+    figures.cpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
+
+    const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
+    assert.deepEqual(outside, [], 'no request leaves the site');
+    assert.deepEqual(errors.filter((e) => !e.includes('garbage.bin')), [], 'no other console errors');
+  } finally {
+    await browser.close();
+  }
+});
+
+test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1e-3', async (t) => {
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: [...ARGS, '--enable-unsafe-webgpu'] });
+  try {
+    const { page } = await open(browser, 'backend=webgpu');
+    const backend = await page.evaluate(() => window.sgrv2.backend);
+    if (backend !== 'webgpu') {
+      t.skip(`no WebGPU adapter here: ${await page.locator('#backend').textContent()}`);
+      return;
+    }
+    figures.webgpuFirstPredictionMs = Math.round(await page.evaluate(() => window.sgrv2.firstPredictionMs));
+    const plain = () => page.evaluate(() => {
+      const p = window.sgrv2.lastPredictionData;
+      const weights = Object.fromEntries(Object.entries(p.weights).map(([k, v]) => [k, Array.from(v)]));
+      return { ...p, points: Array.from(p.points), targets: Array.from(p.targets), colors: [], cameras: [], weights };
+    });
+    const gpu = await plain();
+    figures.webgpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
+    await page.evaluate(() => window.sgrv2.setBackend('cpu'));
+    const cpu = await plain();
+    assert.equal(cpu.backend, 'cpu');
+    let worst = 0;
+    const compare = (a, b) => {
+      assert.equal(a.length, b.length);
+      for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+    };
+    compare(gpu.action.position, cpu.action.position);
+    compare(gpu.action.quaternion, cpu.action.quaternion);
+    compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
+    for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.weights[head], cpu.weights[head]);
+    compare(gpu.targets, cpu.targets);
+    figures.webgpuVsCpuMaxDifference = worst;
+    assert.ok(worst <= 1e-3, `WebGPU and CPU differ by ${worst}`);
+  } finally {
+    await browser.close();
+  }
+});
