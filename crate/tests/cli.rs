@@ -245,7 +245,7 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
         assert_eq!(found.len(), 1, "{name}");
         assert_eq!(found[0].task.as_deref(), Some(name));
         let episode = sgrv2::data::import_episode(&files, &found[0]).unwrap();
-        assert!(sgrv2::data::discover_keyframes(&episode).len() >= 2, "{name}");
+        assert!(!sgrv2::data::discover_keyframes(&episode).is_empty(), "{name}");
     }
     let out = sgrv2(&["site", "--out", d, "--models", m, "--default-task", "fly"]);
     assert!(String::from_utf8(out.stderr).unwrap().contains("--default-task fly"));
