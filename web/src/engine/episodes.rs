@@ -2,8 +2,8 @@
 //! dropped ones, with their keyframes; a prediction at any point of the keyframe timeline, beside the
 //! demonstrated keyframe.
 
-use super::models::policy;
-use super::{now_ms, to_js, with_state};
+use super::models::{BackendPolicy, policy};
+use super::{State, now_ms, to_js, with_state};
 use crate::views::{Context, EpisodeInfo, PredictionView};
 use sgrv2::data::{
     Episode, TrainingSample, discover_keyframes, files_from_zip, find_episodes, import_episode,
@@ -54,6 +54,20 @@ pub fn store(id: String, episode: LoadedEpisode) -> EpisodeInfo {
     info
 }
 
+/// Episode `id` and model `model` on the active backend, or an error naming the one missing.
+pub fn episode_and_policy(
+    s: &mut State,
+    id: &str,
+    model: &str,
+) -> Result<(Rc<LoadedEpisode>, BackendPolicy), JsError> {
+    let loaded = s
+        .episodes
+        .get(id)
+        .cloned()
+        .ok_or_else(|| JsError::new(&format!("episode `{id}` is not loaded")))?;
+    Ok((loaded, policy(s, model)?))
+}
+
 /// Loads an episode from the bytes of a zip of its RLBench folder (`name` for messages) under `id`.
 /// Returns `{id, name, task, frames, keyframes, inputFrames, decodeMs, warnings}`.
 #[wasm_bindgen(js_name = loadEpisodeZip)]
@@ -71,14 +85,7 @@ pub fn load_episode_zip(id: String, name: String, bytes: Vec<u8>) -> Result<JsVa
 /// (index 0) or from keyframe `index`, the next keyframe, beside the demonstrated one.
 #[wasm_bindgen(js_name = predictKeyframe)]
 pub async fn predict_keyframe(model: String, id: String, index: usize) -> Result<JsValue, JsError> {
-    let (loaded, (backend, policy)) = with_state(|s| {
-        let loaded = s
-            .episodes
-            .get(&id)
-            .cloned()
-            .ok_or_else(|| JsError::new(&format!("episode `{id}` is not loaded")))?;
-        Ok::<_, JsError>((loaded, policy(s, &model)?))
-    })?;
+    let (loaded, (backend, policy)) = with_state(|s| episode_and_policy(s, &id, &model))?;
     let count = loaded.samples.len();
     let sample = loaded.samples.get(index).ok_or_else(|| {
         JsError::new(&format!(

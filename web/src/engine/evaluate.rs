@@ -2,6 +2,7 @@
 //! offline errors of a model on a loaded episode (every timeline entry against the demonstration), and
 //! one closed-loop episode of a task at a seed (the suite's simulator, as `sgrv2 eval` runs it).
 
+use super::episodes::episode_and_policy;
 use super::models::policy;
 use super::{to_js, with_state};
 use sgrv2::eval::{EpisodeOutcome, KeyframeError, OfflineReport};
@@ -15,14 +16,7 @@ fn js(e: impl std::fmt::Display) -> JsError {
 /// Offline errors of `model` on episode `id`: `{overall, per_keyframe}` (metres, degrees, accuracies).
 #[wasm_bindgen(js_name = evalOffline)]
 pub async fn eval_offline(model: String, id: String) -> Result<JsValue, JsError> {
-    let (loaded, (_, policy)) = with_state(|s| {
-        let loaded = s
-            .episodes
-            .get(&id)
-            .cloned()
-            .ok_or_else(|| JsError::new(&format!("episode `{id}` is not loaded")))?;
-        Ok::<_, JsError>((loaded, policy(s, &model)?))
-    })?;
+    let (loaded, (_, policy)) = with_state(|s| episode_and_policy(s, &id, &model))?;
     let mut errors = Vec::with_capacity(loaded.samples.len());
     for sample in &loaded.samples {
         let p = policy

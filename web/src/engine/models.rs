@@ -39,8 +39,11 @@ pub fn load_model(name: String, config_json: String, weights: Vec<u8>) -> Result
     })
 }
 
+/// A model with the name of the backend it runs on.
+pub type BackendPolicy = (&'static str, Rc<Policy>);
+
 /// The model `name` on the active backend (built from its files on first use there).
-pub fn policy(s: &mut State, name: &str) -> Result<(&'static str, Rc<Policy>), JsError> {
+pub fn policy(s: &mut State, name: &str) -> Result<BackendPolicy, JsError> {
     let (backend, device) = s.backends.active();
     if let Some(p) = s.models.get(&(name.to_string(), backend)) {
         return Ok((backend, p.clone()));
