@@ -2,7 +2,7 @@
 //! keyframe at a time, until success, a failed action, or 25 steps — as RLBench's evaluation does.
 
 use crate::model::{Policy, PolicyError};
-use crate::sim::{Env, Task};
+use crate::sim::{Env, StepResult, Task};
 use serde::{Deserialize, Serialize};
 
 /// How one episode went.
@@ -16,6 +16,19 @@ pub struct EpisodeOutcome {
     pub steps: usize,
     /// Why the last action could not be carried out, if so.
     pub blocked: Option<String>,
+}
+
+impl EpisodeOutcome {
+    /// The outcome of the episode at `seed` once `result` ends it, `None` while it goes on. The one
+    /// rule for every closed-loop driver (this module's, and the web page's with asynchronous reads).
+    pub fn when_done(seed: u64, result: StepResult) -> Option<Self> {
+        result.done.then_some(Self {
+            seed,
+            success: result.success,
+            steps: result.steps,
+            blocked: result.blocked,
+        })
+    }
 }
 
 /// Closed-loop results over a set of seeds.
@@ -41,14 +54,8 @@ pub fn closed_loop(
         let mut env = Env::new(task, seed);
         let outcome = loop {
             let prediction = policy.predict(&env.observe(), env.steps())?;
-            let result = env.step(&prediction.action);
-            if result.done {
-                break EpisodeOutcome {
-                    seed,
-                    success: result.success,
-                    steps: result.steps,
-                    blocked: result.blocked,
-                };
+            if let Some(outcome) = EpisodeOutcome::when_done(seed, env.step(&prediction.action)) {
+                break outcome;
             }
         };
         episodes.push(outcome);

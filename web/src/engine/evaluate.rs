@@ -38,14 +38,8 @@ pub async fn eval_closed_loop(model: String, task: String, seed: f64) -> Result<
     let mut env = Env::new(found, seed);
     let outcome = loop {
         let p = policy.predict_async(&env.observe(), env.steps()).await.map_err(js)?;
-        let result = env.step(&p.action);
-        if result.done {
-            break EpisodeOutcome {
-                seed,
-                success: result.success,
-                steps: result.steps,
-                blocked: result.blocked,
-            };
+        if let Some(outcome) = EpisodeOutcome::when_done(seed, env.step(&p.action)) {
+            break outcome;
         }
     };
     to_js(&outcome)
