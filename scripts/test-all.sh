@@ -38,13 +38,13 @@ if [ -n "${SGRV2_TEST_WGPU:-}" ]; then
   # Opt-in: a second build of the burn stack with wgpu (about 20 minutes cold here) and about
   # 3 minutes of shader compilation on Mesa's lavapipe.
   step "native wgpu test (SGRV2_TEST_WGPU is set)"
-  cargo test -p sgrv2 --features wgpu --release --test wgpu_network
+  cargo test -p sgrv2 --features wgpu,parity --release --test wgpu_network
 fi
 
 step "wasm tests in headless Chromium: the crate"
 # With the page's features (webgpu), so this build of the burn stack is the one the page's tests and
 # the site reuse.
-(cd crate && wasm-pack test --headless --chrome --release --features webgpu --test wasm_browser --test wasm_network)
+(cd crate && wasm-pack test --headless --chrome --release --features webgpu,parity --test wasm_browser --test wasm_network)
 
 step "wasm tests in headless Chromium: the page's bindings"
 (cd web && wasm-pack test --headless --chrome --release)

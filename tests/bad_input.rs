@@ -166,7 +166,7 @@ fn non_finite_depth() {
     let mut episode = import(&real_episode()).unwrap();
     let view = &mut episode.frames[3].cameras[1];
     view.depth.metres[130] = f32::NAN;
-    let err = sgrv2::data::image::finite(view.depth.clone(), "left_shoulder_depth/3.png");
+    let err = sgrv2::data::rlbench::images::finite(view.depth.clone(), "left_shoulder_depth/3.png");
     let err = err.unwrap_err();
     assert_eq!(
         err.to_string(),

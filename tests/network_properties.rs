@@ -7,9 +7,9 @@ use burn::prelude::*;
 use sgrv2::data::PointSampling;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::geometry::SceneBounds;
+use sgrv2::model::tensor_file::to_array;
+use sgrv2::model::weights::{load_weights, save_weights};
 use sgrv2::model::{NetworkInput, SgrV2, SgrV2Config, SgrV2Output};
-use sgrv2::tensor_file::to_array;
-use sgrv2::weights::{load_weights, save_weights};
 use sgrv2_tests::rlbench_episode;
 
 /// A real cloud: frame 0 of the sample episode, 4096 points by FPS, normalized and shrunk to 80 %

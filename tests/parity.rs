@@ -4,9 +4,9 @@
 
 use burn::prelude::*;
 use sgrv2::model::plan::CloudPlan;
+use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array};
+use sgrv2::model::weights::load_weights;
 use sgrv2::model::{NetworkInput, SgrV2Config, Trace};
-use sgrv2::tensor_file::{Array, TensorFile, output_arrays, to_array};
-use sgrv2::weights::load_weights;
 use sgrv2_tests::repo_root;
 
 fn fixture(name: &str) -> Vec<u8> {

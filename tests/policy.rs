@@ -3,7 +3,8 @@
 use burn::prelude::*;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::geometry::SceneBounds;
-use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+use sgrv2::model::SgrV2Config;
+use sgrv2::policy::{Policy, PolicyConfig};
 use sgrv2_tests::rlbench_episode;
 
 fn policy() -> Policy {

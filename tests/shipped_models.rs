@@ -7,7 +7,7 @@ use burn::prelude::*;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{discover_keyframes, keyframe_action};
 use sgrv2::eval::closed_loop;
-use sgrv2::model::Policy;
+use sgrv2::policy::Policy;
 use sgrv2::sim::all_tasks;
 use sgrv2_tests::{repo_root, rlbench_episode};
 

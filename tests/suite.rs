@@ -4,7 +4,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sgrv2::data::rlbench_writer::episode_files;
+use sgrv2::data::rlbench::writer::episode_files;
 use sgrv2::data::{
     KeyframeAction, discover_keyframes, find_episodes, import_episode, keyframe_action,
 };

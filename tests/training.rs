@@ -5,7 +5,8 @@
 
 use burn::prelude::*;
 use sgrv2::eval::closed_loop;
-use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+use sgrv2::model::SgrV2Config;
+use sgrv2::policy::{Policy, PolicyConfig};
 use sgrv2::sim::{demonstrate, task_by_name};
 use sgrv2::train::{Augmentation, TrainConfig, TrainingSet, train};
 use std::path::{Path, PathBuf};
@@ -60,7 +61,7 @@ fn a_short_run_lowers_every_supervised_loss() {
     }
     // The run folder: config, a log line per step, checkpoints, the policy.
     assert_eq!(std::fs::read_to_string(run.join("log.jsonl")).unwrap().lines().count(), 60);
-    assert_eq!(sgrv2::train::trainer::checkpoints(&run), vec![30, 60]);
+    assert_eq!(sgrv2::train::checkpoints(&run), vec![30, 60]);
     Policy::load_dir(&run.join("model"), &Device::flex()).unwrap();
     std::fs::remove_dir_all(&run).unwrap();
 }

@@ -69,7 +69,7 @@ const TOLERANCES: [(&str, [f32; 3]); 6] = [
 
 #[test]
 fn forward_reproduces_the_parity_fixtures() {
-    use sgrv2::tensor_file::TensorFile;
+    use sgrv2::model::tensor_file::TensorFile;
     let parity =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/parity");
     for (column, (file, preset)) in
@@ -116,7 +116,8 @@ fn forward_reproduces_the_parity_fixtures() {
 #[test]
 fn predict_runs_a_model_folder_on_a_real_episode() {
     use burn::prelude::*;
-    use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+    use sgrv2::model::SgrV2Config;
+    use sgrv2::policy::{Policy, PolicyConfig};
     let dir = std::env::temp_dir().join(format!("sgrv2-cli-model-{}", std::process::id()));
     Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &Device::flex())
         .unwrap()

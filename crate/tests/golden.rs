@@ -11,9 +11,9 @@
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, write_floats};
+use sgrv2::model::weights::save_weights;
 use sgrv2::model::{NetworkInput, SgrV2Config};
-use sgrv2::tensor_file::{Array, TensorFile, output_arrays, write_floats};
-use sgrv2::weights::save_weights;
 
 #[path = "common/golden.rs"]
 mod golden;

@@ -110,7 +110,8 @@ fn poses_and_rotation_bins() {
 #[wasm_bindgen_test]
 fn policy_predicts_from_a_real_observation() {
     use burn::prelude::*;
-    use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+    use sgrv2::model::SgrV2Config;
+    use sgrv2::policy::{Policy, PolicyConfig};
     let files = episode_files();
     let at = find_episodes(&files).into_iter().next().unwrap();
     let episode = import_episode(&files, &at).unwrap();

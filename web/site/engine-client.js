@@ -1,6 +1,9 @@
-// The page's side of the policy worker: every engine operation as a promise. The worker gets the wasm
-// module the page already compiled (one download, one compile). A worker that dies, or whose engine
-// traps (a Rust panic), rejects what was pending and calls `onfail`, so the page can start another.
+// The page's side of the policy worker: one method per engine operation, each a promise of its reply.
+// The operations are the variants of the Rust `Request` enum in web/src/protocol.rs and the replies
+// its reply types; each method names the variant it sends and the type it resolves to (camelCase
+// fields, big arrays as typed arrays). The worker gets the wasm module the page already compiled (one
+// download, one compile). A worker that dies, or whose engine traps (a Rust panic), rejects what was
+// pending and calls `onfail`, so the page can start another.
 export class EngineClient {
   constructor(module) {
     this.worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
@@ -29,12 +32,68 @@ export class EngineClient {
     this.onfail?.(this.failed);
   }
 
-  call(op, ...args) {
+  // Sends one `Request`, `{<operation>: {<argument>: value, ...}}`, to the engine's `dispatch`.
+  request(request) {
     if (this.failed) return Promise.reject(this.failed);
     const id = this.next++;
     return new Promise((resolve, reject) => {
       this.pending.set(id, { resolve, reject });
-      this.worker.postMessage({ id, op, args });
+      this.worker.postMessage({ id, request });
     });
+  }
+
+  // Request::InitBackend -> BackendInfo; preference: 'auto' | 'webgpu' | 'cpu'.
+  initBackend(preference) {
+    return this.request({ initBackend: { preference } });
+  }
+
+  // Request::SetBackend -> BackendInfo; backend: 'webgpu' | 'cpu'.
+  setBackend(backend) {
+    return this.request({ setBackend: { backend } });
+  }
+
+  // Request::LoadModel -> ModelInfo; weights: Uint8Array.
+  loadModel(name, configJson, weights) {
+    return this.request({ loadModel: { name, configJson, weights } });
+  }
+
+  // Request::LoadEpisodeZip -> EpisodeInfo; bytes: Uint8Array.
+  loadEpisodeZip(id, name, bytes) {
+    return this.request({ loadEpisodeZip: { id, name, bytes } });
+  }
+
+  // Request::PredictKeyframe -> PredictionRecord.
+  predictKeyframe(model, episode, index) {
+    return this.request({ predictKeyframe: { model, episode, index } });
+  }
+
+  // Request::ImportFiles -> DropResult; files: [{path, bytes: Uint8Array}], bounds: {min, max}.
+  importFiles(files, bounds) {
+    return this.request({ importFiles: { files, bounds } });
+  }
+
+  // Request::PredictScan -> PredictionRecord.
+  predictScan(model) {
+    return this.request({ predictScan: { model } });
+  }
+
+  // Request::SimReset -> SimStartRecord.
+  simReset(task, seed) {
+    return this.request({ simReset: { task, seed } });
+  }
+
+  // Request::SimStep -> SimStepRecord.
+  simStep(model) {
+    return this.request({ simStep: { model } });
+  }
+
+  // Request::EvalOffline -> OfflineRecord.
+  evalOffline(model, episode) {
+    return this.request({ evalOffline: { model, episode } });
+  }
+
+  // Request::EvalClosedLoop -> sgrv2::eval::EpisodeOutcome ({seed, success, steps, blocked}).
+  evalClosedLoop(model, task, seed) {
+    return this.request({ evalClosedLoop: { model, task, seed } });
   }
 }

@@ -1,9 +1,10 @@
-// The evaluator: a model (or all) over its bundled sample episode (offline errors) and over N fresh
-// closed-loop seeds of its task (from 100,000, the seeds `sgrv2 eval` uses), with a progress bar, a
+// The evaluator: a model (or all) over its bundled sample episode (offline errors, an `OfflineRecord`
+// of web/src/protocol.rs) and over N fresh closed-loop seeds of its task (from the manifest's
+// `evalSeedOffset`, the seeds `sgrv2 eval` uses; an `EpisodeOutcome` each), with a progress bar, a
 // table in the paper's style, a chart, and JSON / CSV downloads.
+import { $ } from './dom.js';
 import { showProgress } from './fetch.js';
 
-const SEED_OFFSET = 100000;
 const SVG = 'http://www.w3.org/2000/svg';
 
 function svg(tag, attributes, text) {
@@ -14,8 +15,8 @@ function svg(tag, attributes, text) {
 }
 
 export class Evaluator {
-  constructor({ engine, manifest, ensureTask, api, action, $ }) {
-    Object.assign(this, { engine, manifest, ensureTask, api, action, $ });
+  constructor(page) {
+    this.page = page;
     this.results = null;
     $('eval-run').addEventListener('click', () => this.run().catch(() => {}));
     $('eval-json').addEventListener('click', () => this.download('json'));
@@ -24,41 +25,42 @@ export class Evaluator {
 
   // options: {models: 'selected' | 'all', seeds: N}; defaults from the form.
   run(options = {}) {
-    const $ = this.$;
+    const { api, manifest, status, tasks } = this.page;
+    const firstSeed = manifest.evalSeedOffset;
     const which = options.models ?? $('eval-models').value;
     const seeds = Math.max(1, Math.min(200, Math.floor(options.seeds ?? Number($('eval-seeds').value) ?? 5)));
     if (!Number.isFinite(seeds)) return Promise.reject(new Error(`closed-loop seeds: ${$('eval-seeds').value} is not a number`));
-    const tasks = which === 'all' ? this.manifest.tasks.map((t) => t.task) : [this.api.task];
-    return this.action(async () => {
+    const selected = which === 'all' ? tasks.names() : [api.task];
+    return status.action(async () => {
       const progress = $('eval-progress');
-      const total = tasks.length * (seeds + 1);
+      const total = selected.length * (seeds + 1);
       let done = 0;
       const rows = [];
       const started = performance.now();
-      for (const task of tasks) {
+      for (const task of selected) {
         showProgress(progress, done, total, `${task}: loading`);
-        await this.ensureTask(task);
+        const sample = await tasks.ensure(task);
         showProgress(progress, done, total, `${task}: offline errors on the sample episode`);
-        const offline = await this.engine.call('evalOffline', task, `sample:${task}`);
+        const offline = await this.page.engine.evalOffline(task, sample.id);
         done += 1;
         const episodes = [];
         for (let k = 0; k < seeds; k++) {
-          showProgress(progress, done, total, `${task}: closed-loop seed ${SEED_OFFSET + k} (${k + 1} of ${seeds})`);
-          episodes.push(await this.engine.call('evalClosedLoop', task, task, SEED_OFFSET + k));
+          showProgress(progress, done, total, `${task}: closed-loop seed ${firstSeed + k} (${k + 1} of ${seeds})`);
+          episodes.push(await this.page.engine.evalClosedLoop(task, task, firstSeed + k));
           done += 1;
         }
         const successes = episodes.filter((e) => e.success).length;
-        rows.push({ task, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.per_keyframe });
+        rows.push({ task, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
       }
       showProgress(progress, total, total, `done in ${((performance.now() - started) / 1000).toFixed(1)} s`);
       this.results = {
-        backend: this.api.backend,
+        backend: api.backend,
         seedsPerTask: seeds,
-        firstSeed: SEED_OFFSET,
+        firstSeed,
         average: rows.reduce((s, r) => s + r.successRate, 0) / rows.length,
         tasks: rows,
       };
-      this.api.lastEvaluation = this.results;
+      api.lastEvaluation = this.results;
       this.render();
       return this.results;
     });
@@ -76,8 +78,8 @@ export class Evaluator {
     for (const row of r.tasks) {
       const tr = document.createElement('tr');
       const o = row.offline;
-      for (const cell of [row.task, (row.successRate * 100).toFixed(0), `${(o.position_error_m * 100).toFixed(1)} cm`,
-        `${o.rotation_error_deg.toFixed(1)}°`, `${(o.gripper_accuracy * 100).toFixed(0)} %`, `${(o.collision_accuracy * 100).toFixed(0)} %`]) {
+      for (const cell of [row.task, (row.successRate * 100).toFixed(0), `${(o.positionErrorM * 100).toFixed(1)} cm`,
+        `${o.rotationErrorDeg.toFixed(1)}°`, `${(o.gripperAccuracy * 100).toFixed(0)} %`, `${(o.collisionAccuracy * 100).toFixed(0)} %`]) {
         tr.append(Object.assign(document.createElement('td'), { textContent: cell }));
       }
       table.append(tr);
@@ -91,8 +93,8 @@ export class Evaluator {
     const caption = document.createElement('caption');
     caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per task (from ${r.firstSeed}); offline errors on the sample episode; ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
     table.prepend(caption);
-    this.$('eval-results').replaceChildren(table, this.chart());
-    this.$('eval-downloads').hidden = false;
+    $('eval-results').replaceChildren(table, this.chart());
+    $('eval-downloads').hidden = false;
   }
 
   chart() {
@@ -120,7 +122,7 @@ export class Evaluator {
       const lines = ['task,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
       for (const r of this.results.tasks) {
         const o = r.offline;
-        lines.push([r.task, r.successRate, r.seeds.length, o.position_error_m, o.rotation_error_deg, o.gripper_accuracy, o.collision_accuracy].join(','));
+        lines.push([r.task, r.successRate, r.seeds.length, o.positionErrorM, o.rotationErrorDeg, o.gripperAccuracy, o.collisionAccuracy].join(','));
       }
       lines.push(`average,${this.results.average},,,,,`);
       text = `${lines.join('\n')}\n`;

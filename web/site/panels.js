@@ -1,5 +1,5 @@
-// The text panels beside the view: the prediction against the truth with its errors, and the time of
-// every stage.
+// The text panels beside the view, from a `PredictionRecord`: the prediction against the truth with
+// its errors, and the time of every stage.
 const fmt = (values, digits = 3) => values.map((v) => v.toFixed(digits)).join(', ');
 
 function row(label, ...cells) {
@@ -21,33 +21,28 @@ function verdict(right) {
   });
 }
 
-export function formatError(error) {
-  return `${(error.position_m * 100).toFixed(1)} cm, ${error.rotation_deg.toFixed(1)}°`;
-}
-
 export function predictionCard(p) {
   const table = document.createElement('table');
   const head = row('', 'predicted', ...(p.truth ? ['demonstrated'] : []));
-  const a = p.action;
   const t = p.truth;
   table.append(
     head,
-    row('position (m)', fmt(a.position), ...(t ? [fmt(t.position)] : [])),
-    row('quaternion', fmt(a.quaternion), ...(t ? [fmt(t.quaternion)] : [])),
-    row('gripper', `${a.gripperOpen ? 'open' : 'closed'} (p open ${p.gripperOpenProbability.toFixed(2)})`, ...(t ? [t.gripperOpen ? 'open' : 'closed'] : [])),
-    row('collisions', `${a.ignoreCollisions ? 'ignored' : 'avoided'} (p ignore ${p.ignoreCollisionsProbability.toFixed(2)})`, ...(t ? [t.ignoreCollisions ? 'ignored' : 'avoided'] : [])),
+    row('position (m)', fmt(p.position), ...(t ? [fmt(t.position)] : [])),
+    row('quaternion', fmt(p.quaternion), ...(t ? [fmt(t.quaternion)] : [])),
+    row('gripper', `${p.gripperOpen ? 'open' : 'closed'} (p open ${p.gripperOpenProbability.toFixed(2)})`, ...(t ? [t.gripperOpen ? 'open' : 'closed'] : [])),
+    row('collisions', `${p.ignoreCollisions ? 'ignored' : 'avoided'} (p ignore ${p.ignoreCollisionsProbability.toFixed(2)})`, ...(t ? [t.ignoreCollisions ? 'ignored' : 'avoided'] : [])),
   );
   if (p.error) {
     table.append(
-      row('position error', `${(p.error.position_m * 100).toFixed(2)} cm`),
-      row('rotation error', `${p.error.rotation_deg.toFixed(1)}°`),
-      row('gripper', verdict(p.error.gripper_right)),
-      row('collision flag', verdict(p.error.collision_right)),
+      row('position error', `${(p.error.positionM * 100).toFixed(2)} cm`),
+      row('rotation error', `${p.error.rotationDeg.toFixed(1)}°`),
+      row('gripper', verdict(p.error.gripperRight)),
+      row('collision flag', verdict(p.error.collisionRight)),
     );
   }
-  if (p.fitOffset) table.append(row('in the scan\'s frame', fmt(p.positionInScanFrame)));
+  if (p.fitOffset) table.append(row('in the scan\'s frame', fmt(p.positionInSceneFrame)));
   const caption = document.createElement('caption');
-  caption.textContent = `${p.source} — model ${p.model} on ${p.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${p.points.length / 3} points`;
+  caption.textContent = `${p.source} — model ${p.model} on ${p.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${p.points} points`;
   table.prepend(caption);
   return table;
 }

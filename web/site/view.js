@@ -1,5 +1,6 @@
 // The 3-D view: the wasm Viewer on the canvas, pointer controls, the colour modes, the votes, the
-// fit toggle, the camera images. It redraws only when something changed.
+// fit toggle, the camera images, all read from a `PredictionRecord` (web/src/protocol.rs) as it is.
+// It redraws only when something changed.
 import { Viewer, weightColors, viridisCss } from './pkg/sgrv2_web.js';
 
 const VOTES = 32;
@@ -84,14 +85,15 @@ export class View {
 
   show(prediction) {
     this.prediction = prediction;
-    const [sx, sy, sz] = this.shift();
-    const shifted = (xyz) => Float32Array.from(xyz, (v, i) => v - [sx, sy, sz][i % 3]);
-    this.viewer.setPoints(shifted(prediction.points), prediction.colors);
-    const pose = (a) => (a ? [a.position[0] - sx, a.position[1] - sy, a.position[2] - sz, ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
-    this.viewer.setGrippers(new Float64Array(pose(prediction.action)), new Float64Array(pose(prediction.truth)));
+    const shift = this.shift();
+    const moved = shift.some((v) => v !== 0);
+    const xyz = prediction.cloud.xyz;
+    this.viewer.setPoints(moved ? xyz.map((v, i) => v - shift[i % 3]) : xyz, prediction.cloud.colors);
+    const pose = (a) => (a ? [...a.position.map((v, i) => v - shift[i]), ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
+    this.viewer.setGrippers(new Float64Array(pose(prediction)), new Float64Array(pose(prediction.truth)));
     this.viewer.setBounds(
-      new Float64Array(this.bounds.min.map((v, i) => v - [sx, sy, sz][i])),
-      new Float64Array(this.bounds.max.map((v, i) => v - [sx, sy, sz][i])),
+      new Float64Array(this.bounds.min.map((v, i) => v - shift[i])),
+      new Float64Array(this.bounds.max.map((v, i) => v - shift[i])),
     );
     this.applyColors();
     this.applyVotes();
@@ -117,28 +119,29 @@ export class View {
     const p = this.prediction;
     document.getElementById('scale').hidden = this.colorMode === 'rgb';
     if (!p) return;
-    const weights = p.weights[this.colorMode];
-    const usable = weights && weights.length * 3 === p.points.length;
-    this.viewer.setColors(this.colorMode === 'rgb' || !usable ? p.colors : weightColors(Float32Array.from(weights)));
+    const { xyz, colors, weights } = p.cloud;
+    const head = weights[this.colorMode];
+    const usable = head && head.length * 3 === xyz.length;
+    this.viewer.setColors(this.colorMode === 'rgb' || !usable ? colors : weightColors(head));
     this.requestFrame();
   }
 
   applyVotes() {
     const p = this.prediction;
-    if (!p || !this.showVotes || p.targets.length !== p.points.length) {
+    if (!p || !this.showVotes || p.cloud.targets.length !== p.cloud.xyz.length) {
       this.viewer.setVotes(new Float32Array(0));
       this.requestFrame();
       return;
     }
-    const w = p.weights.translation;
+    const { xyz, targets, weights } = p.cloud;
+    const w = weights.translation;
     const order = [...w.keys()].sort((a, b) => w[b] - w[a]).slice(0, VOTES);
-    const [sx, sy, sz] = this.shift();
-    const s = [sx, sy, sz];
+    const shift = this.shift();
     const segments = new Float32Array(order.length * 6);
     order.forEach((i, k) => {
       for (let a = 0; a < 3; a++) {
-        segments[k * 6 + a] = p.points[i * 3 + a] - s[a];
-        segments[k * 6 + 3 + a] = p.targets[i * 3 + a] - s[a];
+        segments[k * 6 + a] = xyz[i * 3 + a] - shift[a];
+        segments[k * 6 + 3 + a] = targets[i * 3 + a] - shift[a];
       }
     });
     this.viewer.setVotes(segments);

@@ -1,29 +1,25 @@
 // The policy's Web Worker: runs the wasm engine (the module the page compiled, posted as the first
-// message) and answers the page's calls one at a time, so the page never freezes during inference.
-// Messages: {module} first, then {id, op, args} in, {id, ok, result | error, fatal} out. A trap in
-// the engine (a Rust panic) is fatal: the page then starts a new worker.
-import init, * as engine from './pkg/sgrv2_web.js';
-
-const OPS = new Set([
-  'initBackend', 'setBackend', 'loadModel', 'loadEpisodeZip', 'predictKeyframe', 'importFiles',
-  'predictScan', 'simReset', 'simStep', 'evalOffline', 'evalClosedLoop',
-]);
+// message) and answers the page's requests one at a time, so the page never freezes during inference.
+// Messages: {module} first, then {id, request} in, {id, ok, result | error, fatal} out. Every request
+// goes as it is to the engine's one entry point, `dispatch` (web/src/protocol.rs, whose `Request`
+// enum lists the operations). A trap in the engine (a Rust panic) is fatal: the page then starts a
+// new worker.
+import init, { dispatch, installPanicHook } from './pkg/sgrv2_web.js';
 
 let ready = null;
 let queue = Promise.resolve();
 
 self.onmessage = (event) => {
   if (event.data.module) {
-    ready = init({ module_or_path: event.data.module }).then(() => engine.installPanicHook());
+    ready = init({ module_or_path: event.data.module }).then(() => installPanicHook());
     return;
   }
-  const { id, op, args } = event.data;
+  const { id, request } = event.data;
   queue = queue.then(async () => {
     try {
       if (!ready) throw new Error('the engine was given no wasm module');
       await ready;
-      if (!OPS.has(op)) throw new Error(`the engine has no operation ${op}`);
-      const result = await engine[op](...args);
+      const result = await dispatch(request);
       self.postMessage({ id, ok: true, result });
     } catch (error) {
       const fatal = error instanceof WebAssembly.RuntimeError;

@@ -1,8 +1,10 @@
 //! The demo page's WebAssembly, one module used in two places:
-//! - [`engine`], in a Web Worker: the SGRv2 policy on WebGPU (burn's wgpu backend) or the CPU (flex),
-//!   the sample episodes and dropped scans, the suite's simulator for closed-loop runs, the evaluator;
+//! - in a Web Worker, the policy engine behind [`protocol::dispatch`], the page's one entry point
+//!   ([`protocol`] holds every request and reply type): the SGRv2 policy on WebGPU (burn's wgpu
+//!   backend) or the CPU (flex), the sample episodes and dropped scans, the library's closed loop
+//!   step by step, the evaluator;
 //! - [`viewer`], on the page's canvas: a three-d view of the points, weights, gripper poses, bounds
-//!   and votes — plain numbers in, never burn types.
+//!   and votes — plain numbers in, never burn types — with its weight colour scale ([`colormap`]).
 //!
 //! Natively this crate is empty (everything is `wasm32`-only), so native workspace builds skip the
 //! browser stack.
@@ -10,9 +12,9 @@
 #![cfg(target_arch = "wasm32")]
 
 pub mod colormap;
-pub mod engine;
+mod engine;
+pub mod protocol;
 pub mod viewer;
-pub mod views;
 
 use wasm_bindgen::prelude::*;
 

@@ -1,21 +1,21 @@
 //! The page's bindings in headless Chromium (`wasm-pack test --headless --chrome --release web`): the
-//! engine on the CPU backend loads a model and a zipped suite episode as the page does, predicts with
-//! everything the view draws, refuses bad input with a message naming it, and runs the closed loop;
-//! the viewer's colour scale spans its range.
+//! engine, sent requests through its one entry point as the page's worker sends them
+//! (`{<operation>: {<argument>: value}}` to `dispatch`), on the CPU backend loads a model and a zipped
+//! suite episode, predicts with everything the view draws, refuses bad input with a message naming
+//! it, and runs the closed loop; the viewer's colour scale spans its range.
 
 #![cfg(target_arch = "wasm32")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use burn::prelude::Device;
-use sgrv2::data::rlbench_writer::episode_files;
+use sgrv2::data::rlbench::writer::episode_files;
 use sgrv2::data::{FileMap, zip_file_map};
-use sgrv2::model::{Policy, PolicyConfig, SgrV2Config};
+use sgrv2::model::SgrV2Config;
+use sgrv2::model::weights::save_weights;
+use sgrv2::policy::{Policy, PolicyConfig};
 use sgrv2::sim::{demonstrate, task_by_name};
-use sgrv2::weights::save_weights;
 use sgrv2_web::colormap::{viridis, weight_colors};
-use sgrv2_web::engine::{
-    import_files, init_backend, load_episode_zip, load_model, predict_keyframe, sim_reset, sim_step,
-};
+use sgrv2_web::protocol::dispatch;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen_test::{wasm_bindgen_test, wasm_bindgen_test_configure};
 
@@ -31,6 +31,21 @@ fn length(value: &JsValue, path: &str) -> u32 {
 
 fn message(error: JsError) -> String {
     js_sys::Error::from(JsValue::from(error)).message().into()
+}
+
+/// The reply to `{operation: {argument: value, ...}}`, or the error's message.
+async fn call(operation: &str, arguments: &[(&str, JsValue)]) -> Result<JsValue, String> {
+    let fields = js_sys::Object::new();
+    for (name, value) in arguments {
+        js_sys::Reflect::set(&fields, &(*name).into(), value).unwrap();
+    }
+    let request = js_sys::Object::new();
+    js_sys::Reflect::set(&request, &operation.into(), &fields).unwrap();
+    dispatch(request.into()).await.map_err(message)
+}
+
+fn bytes(data: &[u8]) -> JsValue {
+    js_sys::Uint8Array::from(data).into()
 }
 
 /// An untrained tiny policy's `config.json` text and weights.
@@ -53,10 +68,12 @@ fn episode_zip(task: &str, seed: u64) -> Vec<u8> {
 }
 
 async fn ready_engine() {
-    let backend = init_backend("cpu".into()).await.map_err(message).unwrap();
+    let backend = call("initBackend", &[("preference", "cpu".into())]).await.unwrap();
     assert_eq!(get(&backend, "backend").as_string().unwrap(), "cpu");
     let (config, weights) = model_files();
-    let info = load_model("tiny".into(), config, weights).map_err(message).unwrap();
+    let model =
+        [("name", "tiny".into()), ("configJson", config.into()), ("weights", bytes(&weights))];
+    let info = call("loadModel", &model).await.unwrap();
     assert_eq!(get(&info, "points").as_f64().unwrap(), 1024.0);
 }
 
@@ -64,24 +81,25 @@ async fn ready_engine() {
 async fn a_zipped_episode_gives_predictions_with_what_the_view_draws() {
     ready_engine().await;
     let zip = episode_zip("push_button", 7);
-    let info =
-        load_episode_zip("e".into(), "push_button.zip".into(), zip).map_err(message).unwrap();
+    let episode = [("id", "e".into()), ("name", "push_button.zip".into()), ("bytes", bytes(&zip))];
+    let info = call("loadEpisodeZip", &episode).await.unwrap();
     assert_eq!(get(&info, "task").as_string().unwrap(), "push_button");
     let entries = length(&info, "inputFrames");
     assert!(entries >= 2, "push_button has at least 2 keyframes, got {entries}");
-    let p = predict_keyframe("tiny".into(), "e".into(), 1).await.map_err(message).unwrap();
-    assert_eq!(length(&p, "points"), 3 * 1024);
-    assert_eq!(length(&p, "colors"), 3 * 1024);
+    let keyframe =
+        |index: f64| [("model", "tiny".into()), ("episode", "e".into()), ("index", index.into())];
+    let p = call("predictKeyframe", &keyframe(1.0)).await.unwrap();
+    assert_eq!(length(&p, "cloud.xyz"), 3 * 1024);
+    assert_eq!(length(&p, "cloud.colors"), 3 * 1024);
     for head in ["translation", "rotation", "gripper", "collision"] {
-        assert_eq!(length(&p, &format!("weights.{head}")), 1024, "{head}");
+        assert_eq!(length(&p, &format!("cloud.weights.{head}")), 1024, "{head}");
     }
     assert_eq!(length(&p, "cameras"), 4);
     assert_eq!(length(&p, "cameras.0.rgba"), 128 * 128 * 4);
     assert!(get(&p, "truth").is_object(), "the demonstrated keyframe");
-    assert!(get(&p, "error.position_m").as_f64().unwrap().is_finite());
+    assert!(get(&p, "error.positionM").as_f64().unwrap().is_finite());
     assert!(get(&p, "timings.networkMs").as_f64().unwrap() > 0.0);
-    let missing =
-        predict_keyframe("tiny".into(), "e".into(), 99).await.map_err(message).unwrap_err();
+    let missing = call("predictKeyframe", &keyframe(99.0)).await.unwrap_err();
     assert!(missing.contains("timeline entry 99"), "{missing}");
 }
 
@@ -90,34 +108,37 @@ async fn bad_input_is_refused_with_a_message_naming_it() {
     ready_engine().await;
     let garbage = js_sys::Object::new();
     js_sys::Reflect::set(&garbage, &"path".into(), &"garbage.bin".into()).unwrap();
-    let bytes = js_sys::Uint8Array::from(&b"not a scan"[..]);
-    js_sys::Reflect::set(&garbage, &"bytes".into(), &bytes).unwrap();
+    js_sys::Reflect::set(&garbage, &"bytes".into(), &bytes(b"not a scan")).unwrap();
     let list = js_sys::Array::of1(&garbage);
-    let error = import_files(list, None).map_err(message).unwrap_err();
+    let error = call("importFiles", &[("files", list.into())]).await.unwrap_err();
     assert!(error.contains("garbage.bin"), "{error}");
-    let error = load_episode_zip("z".into(), "broken.zip".into(), b"PK nonsense".to_vec())
-        .map_err(message)
-        .unwrap_err();
+    let broken =
+        [("id", "z".into()), ("name", "broken.zip".into()), ("bytes", bytes(b"PK nonsense"))];
+    let error = call("loadEpisodeZip", &broken).await.unwrap_err();
     assert!(error.contains("broken.zip"), "{error}");
-    let error = init_backend("tpu".into()).await.map_err(message).unwrap_err();
+    let error = call("initBackend", &[("preference", "tpu".into())]).await.unwrap_err();
     assert!(error.contains("tpu"), "{error}");
     let zip = episode_zip("reach_target", 3);
-    load_episode_zip("r".into(), "reach_target.zip".into(), zip).map_err(message).unwrap();
-    let error = predict_keyframe("nope".into(), "r".into(), 0).await.map_err(message).unwrap_err();
+    let episode = [("id", "r".into()), ("name", "reach_target.zip".into()), ("bytes", bytes(&zip))];
+    call("loadEpisodeZip", &episode).await.unwrap();
+    let keyframe = [("model", "nope".into()), ("episode", "r".into()), ("index", 0.into())];
+    let error = call("predictKeyframe", &keyframe).await.unwrap_err();
     assert!(error.contains("nope"), "{error}");
-    let error = sim_reset("reach_target".into(), -1.5).map_err(message).unwrap_err();
+    let reset = [("task", "reach_target".into()), ("seed", (-1.5).into())];
+    let error = call("simReset", &reset).await.unwrap_err();
     assert!(error.contains("-1.5"), "{error}");
 }
 
 #[wasm_bindgen_test]
 async fn a_closed_loop_run_ends_within_25_steps() {
     ready_engine().await;
-    let reset = sim_reset("reach_target".into(), 100_000.0).map_err(message).unwrap();
-    assert_eq!(length(&reset, "cameras"), 4);
+    let reset = |task: &str, seed: f64| [("task", task.into()), ("seed", seed.into())];
+    let start = call("simReset", &reset("reach_target", 100_000.0)).await.unwrap();
+    assert_eq!(length(&start, "cameras"), 4);
     let mut done = false;
     for _ in 0..25 {
-        let step = sim_step("tiny".into()).await.map_err(message).unwrap();
-        assert!(get(&step, "prediction.action.position").is_array());
+        let step = call("simStep", &[("model", "tiny".into())]).await.unwrap();
+        assert!(get(&step, "prediction.position").is_array());
         if get(&step, "result.done").as_bool().unwrap() {
             done = true;
             break;
@@ -125,10 +146,7 @@ async fn a_closed_loop_run_ends_within_25_steps() {
     }
     assert!(done, "the run ends by 25 steps");
     assert!(
-        sim_reset("no_such_task".into(), 0.0)
-            .map_err(message)
-            .unwrap_err()
-            .contains("no_such_task")
+        call("simReset", &reset("no_such_task", 0.0)).await.unwrap_err().contains("no_such_task")
     );
 }
 

@@ -120,7 +120,7 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     assert.equal(api.backend, 'cpu');
     assert.equal(api.status, 'ready');
     assert.equal(api.lastPrediction.points, 1024);
-    assert.ok(api.lastPrediction.error.position_m < 0.2, `first keyframe off by ${api.lastPrediction.error.position_m} m`);
+    assert.ok(api.lastPrediction.error.positionM < 0.2, `first keyframe off by ${api.lastPrediction.error.positionM} m`);
     const rgb = await canvasStats(page);
     assert.ok(rgb.drawn > 0.02 && rgb.colours > 20, `the view looks blank: ${JSON.stringify(rgb)}`);
     const cameras = await page.locator('#cameras canvas').count();
@@ -227,8 +227,8 @@ test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1
     figures.webgpuFirstPredictionMs = Math.round(await page.evaluate(() => window.sgrv2.firstPredictionMs));
     const plain = () => page.evaluate(() => {
       const p = window.sgrv2.lastPredictionData;
-      const weights = Object.fromEntries(Object.entries(p.weights).map(([k, v]) => [k, Array.from(v)]));
-      return { ...p, points: Array.from(p.points), targets: Array.from(p.targets), colors: [], cameras: [], weights };
+      const weights = Object.fromEntries(Object.entries(p.cloud.weights).map(([k, v]) => [k, Array.from(v)]));
+      return { ...p, cloud: { xyz: Array.from(p.cloud.xyz), targets: Array.from(p.cloud.targets), weights }, cameras: [] };
     });
     const gpu = await plain();
     figures.webgpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
@@ -240,11 +240,11 @@ test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1
       assert.equal(a.length, b.length);
       for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
     };
-    compare(gpu.action.position, cpu.action.position);
-    compare(gpu.action.quaternion, cpu.action.quaternion);
+    compare(gpu.position, cpu.position);
+    compare(gpu.quaternion, cpu.quaternion);
     compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
-    for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.weights[head], cpu.weights[head]);
-    compare(gpu.targets, cpu.targets);
+    for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.cloud.weights[head], cpu.cloud.weights[head]);
+    compare(gpu.cloud.targets, cpu.cloud.targets);
     figures.webgpuVsCpuMaxDifference = worst;
     assert.ok(worst <= 1e-3, `WebGPU and CPU differ by ${worst}`);
   } finally {

@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sgrv2::data::rlbench_writer::{encode_depth_24, encode_rgb_png};
+use sgrv2::data::rlbench::writer::{encode_depth_24, encode_rgb_png};
 use sgrv2::data::{FileMap, import_rgbd, parse_camera_json, rgbd_points};
 
 fuzz_target!(|data: &[u8]| {

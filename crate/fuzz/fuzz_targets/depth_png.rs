@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sgrv2::data::image::{DepthEncoding, decode_depth_png, decode_rgb_png};
+use sgrv2::data::rlbench::images::{DepthEncoding, decode_depth_png, decode_rgb_png};
 
 fuzz_target!(|data: &[u8]| {
     let rlbench = DepthEncoding::Rlbench24 { near: 0.01, far: 4.5 };

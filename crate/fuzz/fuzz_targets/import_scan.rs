@@ -5,7 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use sgrv2::data::rlbench_writer::encode_rgb_png;
+use sgrv2::data::rlbench::writer::encode_rgb_png;
 use sgrv2::data::{FileMap, fit_into_bounds, import_scan};
 use sgrv2::geometry::SceneBounds;
 

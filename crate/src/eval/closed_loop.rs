@@ -1,7 +1,11 @@
-//! Closed-loop evaluation: the policy drives a task of the suite from its own observations, one
-//! keyframe at a time, until success, a failed action, or 25 steps — as RLBench's evaluation does.
+//! The closed loop: the policy drives a task of the suite from its own observations, one keyframe at a
+//! time, until success, a failed action, or 25 steps — as RLBench's evaluation does. One
+//! implementation: [`ClosedLoopEpisode::step`] is the observe -> predict -> execute step every driver
+//! takes (`sgrv2 eval` through [`closed_loop`], the page's evaluator through [`run_episode`], the page's
+//! stepwise run one step per click), and [`EpisodeOutcome::when_done`] the one rule of when it ends.
 
-use crate::model::{Policy, PolicyError};
+use crate::data::Observation;
+use crate::policy::{Policy, PolicyError, Prediction, read_sync};
 use crate::sim::{Env, StepResult, Task};
 use serde::{Deserialize, Serialize};
 
@@ -19,15 +23,84 @@ pub struct EpisodeOutcome {
 }
 
 impl EpisodeOutcome {
-    /// The outcome of the episode at `seed` once `result` ends it, `None` while it goes on. The one
-    /// rule for every closed-loop driver (this module's, and the web page's with asynchronous reads).
-    pub fn when_done(seed: u64, result: StepResult) -> Option<Self> {
-        result.done.then_some(Self {
+    /// The outcome of the episode at `seed` once `result` ends it, `None` while it goes on.
+    pub fn when_done(seed: u64, result: &StepResult) -> Option<Self> {
+        result.done.then(|| Self {
             seed,
             success: result.success,
             steps: result.steps,
-            blocked: result.blocked,
+            blocked: result.blocked.clone(),
         })
+    }
+}
+
+/// One closed-loop step: what the policy saw and predicted, and what executing it did.
+#[derive(Clone, Debug)]
+pub struct ClosedLoopStep {
+    /// The observation the prediction was made from.
+    pub observation: Observation,
+    /// Keyframe steps taken before this one (the policy's time feature).
+    pub step: usize,
+    /// The prediction.
+    pub prediction: Prediction,
+    /// What executing its action did.
+    pub result: StepResult,
+}
+
+/// A closed-loop episode of a task at a seed, stepped by its driver.
+pub struct ClosedLoopEpisode {
+    env: Env,
+    seed: u64,
+    outcome: Option<EpisodeOutcome>,
+}
+
+impl ClosedLoopEpisode {
+    /// The episode of `task` at `seed`, before its first step.
+    pub fn new(task: &'static dyn Task, seed: u64) -> Self {
+        Self { env: Env::new(task, seed), seed, outcome: None }
+    }
+
+    /// The seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The environment as it is now (the scene, its cameras, the steps taken).
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+
+    /// How the episode ended, once it has.
+    pub fn outcome(&self) -> Option<&EpisodeOutcome> {
+        self.outcome.as_ref()
+    }
+
+    /// One step: observe, predict with `policy` (asynchronous reads), execute. After the episode
+    /// has ended, the environment repeats its last result.
+    pub async fn step(&mut self, policy: &Policy) -> Result<ClosedLoopStep, PolicyError> {
+        let observation = self.env.observe();
+        let step = self.env.steps();
+        let prediction = policy.predict_async(&observation, step).await?;
+        let result = self.env.step(&prediction.action);
+        if self.outcome.is_none() {
+            self.outcome = EpisodeOutcome::when_done(self.seed, &result);
+        }
+        Ok(ClosedLoopStep { observation, step, prediction, result })
+    }
+}
+
+/// Runs the episode of `task` at `seed` to its end.
+pub async fn run_episode(
+    policy: &Policy,
+    task: &'static dyn Task,
+    seed: u64,
+) -> Result<EpisodeOutcome, PolicyError> {
+    let mut episode = ClosedLoopEpisode::new(task, seed);
+    loop {
+        episode.step(policy).await?;
+        if let Some(outcome) = episode.outcome.take() {
+            return Ok(outcome);
+        }
     }
 }
 
@@ -42,7 +115,8 @@ pub struct ClosedLoopReport {
     pub episodes: Vec<EpisodeOutcome>,
 }
 
-/// Runs `policy` on `task` for every seed in `seeds`, calling `progress(done, total)` after each.
+/// Runs `policy` on `task` for every seed in `seeds` with synchronous reads (the CPU backend, or
+/// native wgpu), calling `progress(done, total)` after each.
 pub fn closed_loop(
     policy: &Policy,
     task: &'static dyn Task,
@@ -51,14 +125,7 @@ pub fn closed_loop(
 ) -> Result<ClosedLoopReport, PolicyError> {
     let mut episodes = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
-        let mut env = Env::new(task, seed);
-        let outcome = loop {
-            let prediction = policy.predict(&env.observe(), env.steps())?;
-            if let Some(outcome) = EpisodeOutcome::when_done(seed, env.step(&prediction.action)) {
-                break outcome;
-            }
-        };
-        episodes.push(outcome);
+        episodes.push(read_sync(run_episode(policy, task, seed))?);
         progress(i + 1, seeds.len());
     }
     let successes = episodes.iter().filter(|e| e.success).count();

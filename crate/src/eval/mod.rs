@@ -1,11 +1,22 @@
-//! Evaluation: closed-loop success in the task suite on fresh seeds, offline errors against held-out
-//! demonstrations, and reports (a table for the terminal, JSON for the page).
+//! Evaluation: closed-loop success in the task suite on fresh seeds (the one closed loop every driver
+//! steps), offline errors against held-out demonstrations, and the reports (a table for the terminal,
+//! JSON for the page and the model cards).
 
 pub mod closed_loop;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod evaluate;
 pub mod offline;
 
-pub use closed_loop::{ClosedLoopReport, EpisodeOutcome, closed_loop};
-pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline};
+pub use closed_loop::{
+    ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, EpisodeOutcome, closed_loop, run_episode,
+};
+#[cfg(not(target_arch = "wasm32"))]
+pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};
+pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline, offline_async};
 
 /// The first seed of evaluation episodes: far from the training seeds (0, 1, ...).
 pub const EVAL_SEED_OFFSET: u64 = 100_000;
+
+/// The first seed of held-out demonstrations (offline errors, the page's sample episodes): apart
+/// from the training and the closed-loop seeds.
+pub const HELDOUT_SEED_OFFSET: u64 = 200_000;

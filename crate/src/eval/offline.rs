@@ -3,7 +3,7 @@
 //! error, gripper and collision accuracy — per keyframe index and over all.
 
 use crate::data::{Episode, KeyframeAction, discover_keyframes, training_samples};
-use crate::model::{Policy, PolicyError};
+use crate::policy::{Policy, PolicyError, read_sync};
 use serde::{Deserialize, Serialize};
 
 /// Errors at one keyframe index (or over all of them).
@@ -95,13 +95,21 @@ impl OfflineReport {
 }
 
 /// Compares `policy`'s keyframes with `episodes`' (no demo augmentation: the start frame and each
-/// keyframe are the inputs).
+/// keyframe are the inputs), with synchronous reads.
 pub fn offline(policy: &Policy, episodes: &[Episode]) -> Result<OfflineReport, PolicyError> {
+    read_sync(offline_async(policy, episodes))
+}
+
+/// [`offline`] with asynchronous reads (the page's evaluator on WebGPU).
+pub async fn offline_async(
+    policy: &Policy,
+    episodes: &[Episode],
+) -> Result<OfflineReport, PolicyError> {
     let mut errors = Vec::new();
     for episode in episodes {
         let keyframes = discover_keyframes(episode);
         for sample in training_samples(episode, &keyframes, None) {
-            let p = policy.predict(&episode.frames[sample.frame], sample.step)?;
+            let p = policy.predict_async(&episode.frames[sample.frame], sample.step).await?;
             errors.push((sample.step, KeyframeError::between(&p.action, &sample.action)));
         }
     }

@@ -6,8 +6,8 @@
 use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;
-use burn::tensor::activation::relu;
 
+use super::activation::Activation;
 use super::plan::gather_points;
 
 /// A 1 x 1 convolution's weight `[out, in, 1(, 1)]` applied as a matrix product.
@@ -27,17 +27,18 @@ pub struct ConvBn1d {
     pub conv: Conv1d,
     /// The norm (authors' `.1`).
     pub bn: BatchNorm,
-    /// Whether ReLU follows.
-    pub relu: bool,
+    /// What follows the norm.
+    #[module(skip)]
+    pub activation: Activation,
 }
 
 impl ConvBn1d {
-    /// A block `in -> out`, with or without the ReLU.
-    pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
+    /// A block `in -> out`, followed by `activation`.
+    pub fn new(input: usize, output: usize, activation: Activation, device: &Device) -> Self {
         Self {
             conv: Conv1dConfig::new(input, output, 1).with_bias(false).init(device),
             bn: BatchNormConfig::new(output).init(device),
-            relu,
+            activation,
         }
     }
 
@@ -45,7 +46,7 @@ impl ConvBn1d {
     /// `x: [B, in, N]` -> `[B, out, N]`.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let y = self.bn.forward(pointwise(self.conv.weight.val(), x)); // [B, out, N]
-        if self.relu { relu(y) } else { y }
+        self.activation.apply(y)
     }
 }
 
@@ -56,17 +57,18 @@ pub struct ConvBn2d {
     pub conv: Conv2d,
     /// The norm (authors' `.1`).
     pub bn: BatchNorm,
-    /// Whether ReLU follows.
-    pub relu: bool,
+    /// What follows the norm.
+    #[module(skip)]
+    pub activation: Activation,
 }
 
 impl ConvBn2d {
-    /// A block `in -> out`, with or without the ReLU.
-    pub fn new(input: usize, output: usize, relu: bool, device: &Device) -> Self {
+    /// A block `in -> out`, followed by `activation`.
+    pub fn new(input: usize, output: usize, activation: Activation, device: &Device) -> Self {
         Self {
             conv: Conv2dConfig::new([input, output], [1, 1]).with_bias(false).init(device),
             bn: BatchNormConfig::new(output).init(device),
-            relu,
+            activation,
         }
     }
 
@@ -78,7 +80,7 @@ impl ConvBn2d {
         let y = pointwise(self.conv.weight.val(), flat); // [B, out, M * K]
         let out = y.dims()[1];
         let y = self.bn.forward(y.reshape([b, out, m, k])); // [B, out, M, K]
-        if self.relu { relu(y) } else { y }
+        self.activation.apply(y)
     }
 }
 
@@ -106,7 +108,7 @@ impl ConvBn2d {
         let grouped = gather_points(features, neighbours); // [B, out, M * K]
         let dp = pointwise(w_dp, offsets.reshape([b, 3, m * k])); // [B, out, M * K]
         let y = self.bn.forward((dp + grouped).reshape([b, out, m, k])); // [B, out, M, K]
-        if self.relu { relu(y) } else { y }
+        self.activation.apply(y)
     }
 }
 

@@ -7,7 +7,7 @@ use super::config::PointNextConfig;
 use super::conv_bn::Conv1dBias;
 use super::inv_res_mlp::InvResMlp;
 use super::plan::{BatchPlan, gather_points};
-use super::set_abstraction::SetAbstraction;
+use super::set_abstraction::{SetAbstraction, SetAbstractionConfig};
 use super::trace::Trace;
 use burn::prelude::*;
 
@@ -58,13 +58,13 @@ impl Encoder {
             if stage == SEMANTIC_FUSION_STAGE + 1 {
                 incoming += semantic.unwrap_or(0);
             }
-            let mut blocks = vec![EncoderBlock::SetAbstraction(SetAbstraction::new(
-                incoming,
-                channels[stage],
-                config.sa_layers,
-                config.sa_use_res,
-                device,
-            ))];
+            let sa = SetAbstractionConfig {
+                input: incoming,
+                output: channels[stage],
+                layers: config.sa_layers,
+                residual: config.sa_use_res,
+            };
+            let mut blocks = vec![EncoderBlock::SetAbstraction(sa.init(device))];
             for _ in 1..config.blocks[stage] {
                 blocks.push(EncoderBlock::InvResMlp(InvResMlp::new(
                     channels[stage],

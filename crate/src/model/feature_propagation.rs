@@ -3,6 +3,7 @@
 //! weights), concatenated after the finer stage's skip features, and passed through two
 //! `Conv1d` + BN + ReLU layers.
 
+use super::activation::Activation;
 use super::conv_bn::ConvBn1d;
 use super::plan::gather_points;
 use burn::prelude::*;
@@ -19,8 +20,8 @@ impl FeaturePropagation {
     pub fn new(skip: usize, coarse: usize, output: usize, device: &Device) -> Self {
         Self {
             convs: vec![
-                ConvBn1d::new(skip + coarse, output, true, device),
-                ConvBn1d::new(output, output, true, device),
+                ConvBn1d::new(skip + coarse, output, Activation::Relu, device),
+                ConvBn1d::new(output, output, Activation::Relu, device),
             ],
         }
     }

@@ -3,6 +3,7 @@
 //! every point predicts a target position (its own position plus an offset) and rotation / gripper /
 //! collision probabilities; learned weights, softmaxed over the points, average them into one action.
 
+use super::activation::Activation;
 use super::dense::DenseBlock;
 use super::trace::Trace;
 use burn::prelude::*;
@@ -90,38 +91,49 @@ fn weighted_sum(values: Tensor<3>, weights: Tensor<2>) -> Tensor<2> {
     (values * weights.reshape([b, n, 1])).sum_dim(1).reshape([b, c])
 }
 
-impl PointHeads {
-    /// Heads on `channels`-wide point features with `rotation_bins` bins per axis.
-    pub fn new(
-        channels: usize,
-        rotation_bins: usize,
-        absolute_position: bool,
-        uniform_weights: bool,
-        device: &Device,
-    ) -> Self {
-        let dense = |i, o, relu| DenseBlock::new(i, o, relu, device);
+/// How the heads are built: their width, the rotation bins, and the two ablations that change them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointHeadsConfig {
+    /// Width of the point features the heads read.
+    pub channels: usize,
+    /// Bins per rotation axis.
+    pub rotation_bins: usize,
+    /// Ablation: targets are the offsets themselves, not offsets from the points.
+    pub absolute_position: bool,
+    /// Ablation: every point weighs `1 / N`.
+    pub uniform_weights: bool,
+}
+
+impl PointHeadsConfig {
+    /// The heads on `device`.
+    pub fn init(self, device: &Device) -> PointHeads {
+        let Self { channels, rotation_bins, absolute_position, uniform_weights } = self;
+        let (relu, identity) = (Activation::Relu, Activation::Identity);
+        let dense = |i, o, activation| DenseBlock::new(i, o, activation, device);
         let c = channels;
-        Self {
-            f_trans_stem: dense(c, c, true),
-            f_trans1: dense(c, c, true),
-            f_trans2: dense(c, 3, false),
-            f_attention1: dense(c, c, true),
-            f_attention2: dense(c, 1, false),
-            f_rot_grip_collision_stem: dense(c, c, true),
-            f_rot_grip_collision1: dense(c, c, true),
-            f_rot_grip_collision2: dense(c, 3 * rotation_bins + 4, false),
-            f_rot_attention1: dense(c, c, true),
-            f_rot_attention2: dense(c, 1, false),
-            f_grip_attention1: dense(c, c, true),
-            f_grip_attention2: dense(c, 1, false),
-            f_collision_attention1: dense(c, c, true),
-            f_collision_attention2: dense(c, 1, false),
+        PointHeads {
+            f_trans_stem: dense(c, c, relu),
+            f_trans1: dense(c, c, relu),
+            f_trans2: dense(c, 3, identity),
+            f_attention1: dense(c, c, relu),
+            f_attention2: dense(c, 1, identity),
+            f_rot_grip_collision_stem: dense(c, c, relu),
+            f_rot_grip_collision1: dense(c, c, relu),
+            f_rot_grip_collision2: dense(c, 3 * rotation_bins + 4, identity),
+            f_rot_attention1: dense(c, c, relu),
+            f_rot_attention2: dense(c, 1, identity),
+            f_grip_attention1: dense(c, c, relu),
+            f_grip_attention2: dense(c, 1, identity),
+            f_collision_attention1: dense(c, c, relu),
+            f_collision_attention2: dense(c, 1, identity),
             rotation_bins,
             absolute_position,
             uniform_weights,
         }
     }
+}
 
+impl PointHeads {
     fn weights(&self, first: &DenseBlock, second: &DenseBlock, stem: Tensor<3>) -> Tensor<2> {
         if self.uniform_weights {
             let [b, n, _] = stem.dims();

@@ -1,6 +1,7 @@
 //! PointNeXt's inverted residual MLP block (openpoints `InvResMLP`): local aggregation, then
 //! `Conv1d(C -> 4C)` + BN + ReLU, `Conv1d(4C -> C)` + BN, plus the block input, then ReLU.
 
+use super::activation::Activation;
 use super::conv_bn::ConvBn1d;
 use super::local_aggregation::LocalAggregation;
 use burn::prelude::*;
@@ -22,8 +23,8 @@ impl InvResMlp {
         Self {
             convs: LocalAggregation::new(channels, device),
             pwconv: vec![
-                ConvBn1d::new(channels, mid, true, device),
-                ConvBn1d::new(mid, channels, false, device),
+                ConvBn1d::new(channels, mid, Activation::Relu, device),
+                ConvBn1d::new(mid, channels, Activation::Identity, device),
             ],
         }
     }

@@ -1,6 +1,7 @@
 //! PointNeXt's local aggregation (openpoints `LocalAggregation`): a ball query over the stage's own
 //! points, `[(p_j - c) / r, f_j]` per neighbour, `Conv2d(C + 3 -> C)` + BN + ReLU, max over neighbours.
 
+use super::activation::Activation;
 use super::conv_bn::{ConvBn2d, grouped_convs};
 use burn::prelude::*;
 
@@ -14,7 +15,7 @@ pub struct LocalAggregation {
 impl LocalAggregation {
     /// Aggregation of `channels`-wide features.
     pub fn new(channels: usize, device: &Device) -> Self {
-        Self { convs: vec![ConvBn2d::new(channels + 3, channels, true, device)] }
+        Self { convs: vec![ConvBn2d::new(channels + 3, channels, Activation::Relu, device)] }
     }
 
     /// # Shapes

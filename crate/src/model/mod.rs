@@ -1,6 +1,9 @@
-//! The SGRv2 network in burn: presets, the PointNeXt blocks (one file each), the action heads, and the
-//! index plan that FPS / ball query / 3-NN compute in plain Rust before the tensor forward.
+//! The SGRv2 network in burn: presets, the PointNeXt blocks (one file each), the action heads, the
+//! index plan that FPS / ball query / 3-NN compute in plain Rust before the tensor forward, and its
+//! weights under the authors' state-dict names ([`weights`]). Uses [`crate::geometry`] alone; the
+//! policy around the network (preprocessing, decoding, the model folder) is [`crate::policy`].
 
+pub mod activation;
 pub mod config;
 pub mod conv_bn;
 pub mod decoder;
@@ -14,16 +17,17 @@ pub mod inv_res_mlp;
 pub mod local_aggregation;
 pub mod params;
 pub mod plan;
-pub mod policy;
 pub mod seg_head;
 pub mod set_abstraction;
 pub mod sgrv2;
+#[cfg(feature = "parity")]
+pub mod tensor_file;
 pub mod trace;
+pub mod weights;
 
 pub use config::{AblationConfig, PointNextConfig, SgrV2Config};
 pub use error::ModelError;
 pub use heads::SgrV2Output;
 pub use input::NetworkInput;
-pub use policy::{Policy, PolicyConfig, PolicyError, Prediction, StageTimings};
 pub use sgrv2::SgrV2;
 pub use trace::Trace;

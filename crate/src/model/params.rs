@@ -1,6 +1,6 @@
 //! Parameter counting and naming: the network's tensors under the authors' state-dict names.
 
-use crate::weights::to_authors_name;
+use super::weights::to_authors_name;
 use burn::module::Module;
 use burn::store::{BurnToPyTorchAdapter, ModuleSnapshot};
 

@@ -1,6 +1,7 @@
 //! The segmentation head SGRv2 puts on the decoder (openpoints `SegHeadWithNormAct`, `mlps [256]`):
 //! two `Conv1d` + BN + ReLU layers giving every point a 256-channel feature for the action heads.
 
+use super::activation::Activation;
 use super::conv_bn::ConvBn1d;
 use burn::prelude::*;
 
@@ -16,8 +17,8 @@ impl SegHead {
     pub fn new(input: usize, output: usize, device: &Device) -> Self {
         Self {
             head: vec![
-                ConvBn1d::new(input, output, true, device),
-                ConvBn1d::new(output, output, true, device),
+                ConvBn1d::new(input, output, Activation::Relu, device),
+                ConvBn1d::new(output, output, Activation::Relu, device),
             ],
         }
     }

@@ -4,6 +4,7 @@
 //! gives the centre's feature. With `sa_use_res` (PointNeXt-S), a `Conv1d` of the centre's own feature
 //! is added before a final ReLU, and the last convolution has no ReLU of its own.
 
+use super::activation::Activation;
 use super::conv_bn::{Conv1dBias, ConvBn2d, grouped_convs};
 use super::plan::gather_points;
 use burn::prelude::*;
@@ -18,16 +19,24 @@ pub struct SetAbstraction {
     pub skipconv: Option<Conv1dBias>,
 }
 
-impl SetAbstraction {
-    /// `input -> output` channels with `layers` convolutions; the intermediate width is `output / 2`
-    /// for two or more layers, as openpoints builds it.
-    pub fn new(
-        input: usize,
-        output: usize,
-        layers: usize,
-        residual: bool,
-        device: &Device,
-    ) -> Self {
+/// How a set abstraction is built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SetAbstractionConfig {
+    /// Channels of the previous stage.
+    pub input: usize,
+    /// Channels of this stage.
+    pub output: usize,
+    /// Convolution layers over the grouped neighbours (`sa_layers`); the intermediate width is
+    /// `output / 2` for two or more, as openpoints builds it.
+    pub layers: usize,
+    /// With the residual branch on the centres' features (`sa_use_res`).
+    pub residual: bool,
+}
+
+impl SetAbstractionConfig {
+    /// The block on `device`.
+    pub fn init(self, device: &Device) -> SetAbstraction {
+        let Self { input, output, layers, residual } = self;
         let mid = if layers > 1 { output / 2 } else { output };
         let mut channels = vec![input + 3];
         channels.extend(std::iter::repeat_n(mid, layers.saturating_sub(1)));
@@ -35,13 +44,17 @@ impl SetAbstraction {
         let convs = (0..layers)
             .map(|i| {
                 let last = i + 1 == layers;
-                ConvBn2d::new(channels[i], channels[i + 1], !(last && residual), device)
+                let activation =
+                    if last && residual { Activation::Identity } else { Activation::Relu };
+                ConvBn2d::new(channels[i], channels[i + 1], activation, device)
             })
             .collect();
         let skipconv = residual.then(|| Conv1dBias::new(input, output, device));
-        Self { convs, skipconv }
+        SetAbstraction { convs, skipconv }
     }
+}
 
+impl SetAbstraction {
     /// # Shapes
     /// `features: [B, C_in, N]`, `fps: [B * M]`, `neighbours: [B * M * K]`, `offsets: [B, 3, M, K]`
     /// -> `[B, C_out, M]`.

@@ -3,11 +3,12 @@
 //! encoder-decoder with the semantic slot after stage 2, the segmentation head, and the per-point
 //! action heads with their aggregation.
 
+use super::activation::Activation;
 use super::config::SgrV2Config;
 use super::decoder::Decoder;
 use super::dense::DenseBlock;
 use super::encoder::Encoder;
-use super::heads::{PointHeads, SgrV2Output};
+use super::heads::{PointHeads, PointHeadsConfig, SgrV2Output};
 use super::input::NetworkInput;
 use super::seg_head::SegHead;
 use super::trace::Trace;
@@ -86,8 +87,13 @@ impl SgrV2Config {
             .into_iter()
             .collect();
         SgrV2 {
-            rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, false, device),
-            proprio_preprocess: DenseBlock::new(PROPRIO_VALUES, PROPRIO_CHANNELS, false, device),
+            rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, Activation::Identity, device),
+            proprio_preprocess: DenseBlock::new(
+                PROPRIO_VALUES,
+                PROPRIO_CHANNELS,
+                Activation::Identity,
+                device,
+            ),
             point_network: PointNextSeg {
                 encoder: Encoder::new(
                     backbone,
@@ -100,13 +106,13 @@ impl SgrV2Config {
             },
             // NOTE: with no decoder there is one prediction, from the global feature, which has no
             // point of its own to be relative to, so its target is absolute.
-            heads: PointHeads::new(
-                self.head_channels,
-                self.rotation_bins,
-                self.ablation.absolute_position || no_decoder,
-                self.ablation.uniform_weights,
-                device,
-            ),
+            heads: PointHeadsConfig {
+                channels: self.head_channels,
+                rotation_bins: self.rotation_bins,
+                absolute_position: self.ablation.absolute_position || no_decoder,
+                uniform_weights: self.ablation.uniform_weights,
+            }
+            .init(device),
             downsample_layer_list,
             config: self.clone(),
         }

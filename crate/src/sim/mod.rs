@@ -15,6 +15,6 @@ pub mod shapes;
 pub mod sheet;
 pub mod tasks;
 
-pub use demo::{Demonstration, demonstrate};
+pub use demo::{DemoError, Demonstration, demonstrate};
 pub use env::{Env, StepResult};
 pub use tasks::{Task, Waypoint, all_tasks, task_by_name};

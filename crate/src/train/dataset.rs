@@ -1,7 +1,7 @@
 //! Training examples from demonstrations: every (observation, proprioception) -> keyframe sample of
 //! the episodes (with demo augmentation, every 10th frame is also a start), turned into the network's
-//! input — the fused cloud perturbed about the keyframe, cropped, down-sampled by FPS and a random
-//! subset, normalized — and its targets.
+//! input — the fused cloud perturbed about the keyframe, then the policy's own preprocessing (crop,
+//! down-sampling by FPS and a random subset, normalization) — and its targets.
 
 use super::augment::{Augmentation, Perturbation};
 use crate::data::{
@@ -9,6 +9,7 @@ use crate::data::{
     training_samples,
 };
 use crate::geometry::{RotationBins, SceneBounds};
+use crate::policy::{Perturb, PointSource, preprocess};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -84,44 +85,17 @@ impl TrainingSet {
     ) -> Result<Example, DataError> {
         let (e, sample) = &self.samples[i];
         let obs = &self.episodes[*e].frames[sample.frame];
-        let everything = SceneBounds { min: [f64::NEG_INFINITY; 3], max: [f64::INFINITY; 3] };
-        let all: Vec<usize> = (0..obs.cameras.len()).collect();
-        let cloud = obs.camera_points(&all, &everything);
         let perturbation = Perturbation::draw(augmentation, &sample.action, &self.bounds, rng);
         let action = perturbation.apply_action(&sample.action);
-        let mut xyz = Vec::with_capacity(cloud.len());
-        let mut colours = Vec::with_capacity(cloud.len());
-        for (p, c) in cloud.xyz.iter().zip(&cloud.rgb) {
-            let moved = perturbation.apply(p.map(f64::from));
-            if self.bounds.contains(moved) {
-                xyz.push(moved.map(|x| x as f32));
-                colours.push(*c);
-            }
-        }
-        if xyz.is_empty() {
-            return Err(DataError::EmptyCloud {
-                source_name: obs.label.clone(),
-                min: self.bounds.min,
-                max: self.bounds.max,
-                total: cloud.len(),
-            });
-        }
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
-        let chosen = seeded.sample(&xyz);
         let drop_colour =
             augmentation.colour_drop > 0.0 && rng.random_bool(augmentation.colour_drop);
-        let xyz_n: Vec<f32> = chosen
-            .iter()
-            .flat_map(|&k| self.bounds.normalize(xyz[k as usize].map(f64::from)))
-            .collect();
-        let rgb: Vec<f32> = chosen
-            .iter()
-            .flat_map(|&k| colours[k as usize])
-            .map(|c| if drop_colour { 0.0 } else { f32::from(c) / 255.0 * 2.0 - 1.0 })
-            .collect();
+        let move_point = |p: [f64; 3]| perturbation.apply(p);
+        let perturb = Perturb { move_point: Some(&move_point), drop_colour };
+        let points = preprocess(PointSource::Observation(obs), &self.bounds, &seeded, perturb)?;
         Ok(Example {
-            xyz: xyz_n,
-            rgb,
+            xyz: points.xyz,
+            rgb: points.rgb,
             proprio: sample.proprio,
             translation: self.bounds.normalize(action.position),
             bins: RotationBins::from_quaternion(&action.rotation).0,

@@ -3,11 +3,17 @@
 //! resampling — with logs, checkpoints, resumption and loss-curve pictures.
 
 pub mod augment;
+pub mod config;
 pub mod dataset;
+pub mod error;
 pub mod loss;
 pub mod plot;
+pub mod run_folder;
 pub mod trainer;
 
 pub use augment::Augmentation;
+pub use config::TrainConfig;
 pub use dataset::TrainingSet;
-pub use trainer::{StepLog, TrainConfig, TrainError, TrainedRun, train};
+pub use error::TrainError;
+pub use run_folder::{StepLog, checkpoints, last_checkpoints, read_log, wall_seconds};
+pub use trainer::{TrainedRun, train, train_on};

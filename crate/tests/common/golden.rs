@@ -2,9 +2,9 @@
 //! run the network on a device, and compare every output with the stored native one.
 
 use burn::prelude::*;
+use sgrv2::model::tensor_file::{TensorFile, output_arrays};
+use sgrv2::model::weights::load_weights;
 use sgrv2::model::{NetworkInput, SgrV2Config};
-use sgrv2::tensor_file::{TensorFile, output_arrays};
-use sgrv2::weights::load_weights;
 
 /// The golden file (see `golden.rs` for how it is made).
 pub const GOLDEN: &[u8] = include_bytes!("../golden/tiny_forward.safetensors");

@@ -2,9 +2,9 @@
 //! else burn's flex CPU backend. The wgpu runtime is initialised once per worker (a second init fails),
 //! so the device is kept; the page may switch between the two at any time.
 
-use super::{to_js, with_state};
+use super::with_state;
+use crate::protocol::{Backend, BackendInfo, BackendPreference};
 use burn::prelude::Device;
-use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
 /// The devices of this worker.
@@ -13,40 +13,26 @@ pub struct Backends {
     webgpu: Option<Device>,
     /// Why WebGPU is not there, when it was tried and failed.
     webgpu_error: Option<String>,
-    /// The backend calls run on: `webgpu` or `cpu`.
-    active: Option<&'static str>,
+    /// The backend calls run on (the CPU until set up).
+    active: Option<Backend>,
 }
 
 impl Backends {
-    /// The active backend's name and device.
-    pub fn active(&self) -> (&'static str, Device) {
+    /// The active backend and its device.
+    pub fn active(&self) -> (Backend, Device) {
         match (self.active, &self.webgpu) {
-            (Some("webgpu"), Some(device)) => ("webgpu", device.clone()),
-            _ => ("cpu", Device::flex()),
+            (Some(Backend::Webgpu), Some(device)) => (Backend::Webgpu, device.clone()),
+            _ => (Backend::Cpu, Device::flex()),
         }
     }
-}
 
-/// What the page is told about the backends.
-#[derive(Serialize)]
-#[serde(rename_all = "camelCase")]
-struct BackendInfo {
-    /// The backend in use.
-    backend: &'static str,
-    /// Whether WebGPU can be chosen.
-    webgpu_available: bool,
-    /// Why WebGPU is not available, when it was tried.
-    webgpu_error: Option<String>,
-}
-
-fn info() -> Result<JsValue, JsError> {
-    with_state(|s| {
-        to_js(&BackendInfo {
-            backend: s.backends.active().0,
-            webgpu_available: s.backends.webgpu.is_some(),
-            webgpu_error: s.backends.webgpu_error.clone(),
-        })
-    })
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            backend: self.active().0,
+            webgpu_available: self.webgpu.is_some(),
+            webgpu_error: self.webgpu_error.clone(),
+        }
+    }
 }
 
 fn has_webgpu() -> bool {
@@ -56,18 +42,11 @@ fn has_webgpu() -> bool {
         .is_ok_and(|gpu| !gpu.is_undefined() && !gpu.is_null())
 }
 
-/// Sets the engine up: `preference` is `auto` (WebGPU when there is an adapter, else the CPU),
-/// `webgpu` (the same, but reports why when it falls back) or `cpu`. Returns
-/// `{backend, webgpuAvailable, webgpuError}`.
-#[wasm_bindgen(js_name = initBackend)]
-pub async fn init_backend(preference: String) -> Result<JsValue, JsError> {
-    if !matches!(preference.as_str(), "auto" | "webgpu" | "cpu") {
-        return Err(JsError::new(&format!(
-            "backend `{preference}`: unknown (choose auto, webgpu or cpu)"
-        )));
-    }
+/// Sets the engine up: `auto` takes WebGPU when there is an adapter, else the CPU; `webgpu` the same
+/// (the reply says why when it falls back); `cpu` the CPU.
+pub async fn init_backend(preference: BackendPreference) -> BackendInfo {
     let tried = with_state(|s| s.backends.webgpu.is_some() || s.backends.webgpu_error.is_some());
-    if preference != "cpu" && !tried {
+    if preference != BackendPreference::Cpu && !tried {
         let outcome = if has_webgpu() {
             Device::wgpu_options().init_async().await.map_err(|e| format!("{e}"))
         } else {
@@ -79,23 +58,24 @@ pub async fn init_backend(preference: String) -> Result<JsValue, JsError> {
         });
     }
     with_state(|s| {
-        s.backends.active = Some(match preference.as_str() {
-            "cpu" => "cpu",
-            _ if s.backends.webgpu.is_some() => "webgpu",
-            _ => "cpu",
-        });
-    });
-    info()
+        let webgpu = preference != BackendPreference::Cpu && s.backends.webgpu.is_some();
+        s.backends.active = Some(if webgpu { Backend::Webgpu } else { Backend::Cpu });
+        s.backends.info()
+    })
 }
 
-/// Switches to `backend` (`webgpu` or `cpu`); models are rebuilt on it the next time they are used.
-#[wasm_bindgen(js_name = setBackend)]
-pub async fn set_backend(backend: String) -> Result<JsValue, JsError> {
-    if backend == "webgpu" && with_state(|s| s.backends.webgpu.is_none()) {
-        init_backend("webgpu".into()).await?;
-        if let Some(e) = with_state(|s| s.backends.webgpu_error.clone()) {
-            return Err(JsError::new(&format!("WebGPU is not available: {e}")));
+/// Switches to `backend`; models are rebuilt on it the next time they are used.
+pub async fn set_backend(backend: Backend) -> Result<BackendInfo, JsError> {
+    match backend {
+        Backend::Cpu => Ok(init_backend(BackendPreference::Cpu).await),
+        Backend::Webgpu => {
+            let info = init_backend(BackendPreference::Webgpu).await;
+            match info.webgpu_error {
+                Some(e) if !info.webgpu_available => {
+                    Err(JsError::new(&format!("WebGPU is not available: {e}")))
+                }
+                _ => Ok(info),
+            }
         }
     }
-    init_backend(backend).await
 }

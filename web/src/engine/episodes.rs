@@ -3,8 +3,9 @@
 //! demonstrated keyframe.
 
 use super::models::{BackendPolicy, policy};
-use super::{State, now_ms, to_js, with_state};
-use crate::views::{Context, EpisodeInfo, PredictionView};
+use super::record::{Context, prediction_record};
+use super::{State, js_error, now_ms, with_state};
+use crate::protocol::{EpisodeInfo, PredictionRecord};
 use sgrv2::data::{
     Episode, TrainingSample, discover_keyframes, files_from_zip, find_episodes, import_episode,
     training_samples,
@@ -69,23 +70,24 @@ pub fn episode_and_policy(
 }
 
 /// Loads an episode from the bytes of a zip of its RLBench folder (`name` for messages) under `id`.
-/// Returns `{id, name, task, frames, keyframes, inputFrames, decodeMs, warnings}`.
-#[wasm_bindgen(js_name = loadEpisodeZip)]
-pub fn load_episode_zip(id: String, name: String, bytes: Vec<u8>) -> Result<JsValue, JsError> {
+pub fn load_episode_zip(id: String, name: &str, bytes: &[u8]) -> Result<EpisodeInfo, JsError> {
     let started = now_ms();
-    let files = files_from_zip(&bytes, &name).map_err(|e| JsError::new(&e.to_string()))?;
+    let files = files_from_zip(bytes, name).map_err(js_error)?;
     let at = find_episodes(&files).into_iter().next().ok_or_else(|| {
         JsError::new(&format!("{name}: no RLBench episode folder (low_dim_obs.pkl) inside"))
     })?;
-    let episode = import_episode(&files, &at).map_err(|e| JsError::new(&e.to_string()))?;
-    to_js(&store(id, LoadedEpisode::new(episode, now_ms() - started)))
+    let episode = import_episode(&files, &at).map_err(js_error)?;
+    Ok(store(id, LoadedEpisode::new(episode, now_ms() - started)))
 }
 
 /// Predicts entry `index` of episode `id`'s timeline with model `model`: from the start frame
 /// (index 0) or from keyframe `index`, the next keyframe, beside the demonstrated one.
-#[wasm_bindgen(js_name = predictKeyframe)]
-pub async fn predict_keyframe(model: String, id: String, index: usize) -> Result<JsValue, JsError> {
-    let (loaded, (backend, policy)) = with_state(|s| episode_and_policy(s, &id, &model))?;
+pub async fn predict_keyframe(
+    model: &str,
+    id: &str,
+    index: usize,
+) -> Result<PredictionRecord, JsError> {
+    let (loaded, (backend, policy)) = with_state(|s| episode_and_policy(s, id, model))?;
     let count = loaded.samples.len();
     let sample = loaded.samples.get(index).ok_or_else(|| {
         JsError::new(&format!(
@@ -93,10 +95,9 @@ pub async fn predict_keyframe(model: String, id: String, index: usize) -> Result
         ))
     })?;
     let obs = &loaded.episode.frames[sample.frame];
-    let prediction =
-        policy.predict_async(obs, sample.step).await.map_err(|e| JsError::new(&e.to_string()))?;
+    let prediction = policy.predict_async(obs, sample.step).await.map_err(js_error)?;
     let label = loaded.episode.task.as_deref().unwrap_or(&loaded.episode.name);
-    PredictionView::new(
+    Ok(prediction_record(
         prediction,
         Context {
             source: format!(
@@ -105,12 +106,11 @@ pub async fn predict_keyframe(model: String, id: String, index: usize) -> Result
                 sample.frame
             ),
             backend,
-            model: &model,
+            model,
             truth: Some(&sample.action),
             fit_offset: None,
             decode_ms: loaded.decode_ms,
             observation: Some(obs),
         },
-    )
-    .to_js()
+    ))
 }

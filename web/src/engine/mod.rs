@@ -1,15 +1,17 @@
 //! The policy engine the page's Web Worker runs: one per worker, kept in a thread-local. It picks the
 //! device (WebGPU when the browser gives an adapter, else the CPU), holds the models, the loaded
-//! episodes, the dropped scan and the closed-loop run, and answers the page's calls. Every call
-//! returns plain data ([`crate::views`]) or a `JsError` whose message names what is wrong.
+//! episodes, the dropped scan and the closed-loop run, and answers the page's requests
+//! ([`crate::protocol`], which routes each to one function here). Every answer is a reply record of
+//! the protocol or a `JsError` whose message names what is wrong.
 //!
 //! No borrow of the state is held across an `await` (WebGPU reads are asynchronous): calls clone
-//! the `Rc`s they need first.
+//! the `Rc`s they need first, and a closed-loop step takes its episode out of the state meanwhile.
 
 mod backend;
 mod episodes;
 mod evaluate;
 mod models;
+mod record;
 mod scans;
 mod sim;
 
@@ -20,36 +22,33 @@ pub use models::load_model;
 pub use scans::{import_files, predict_scan};
 pub use sim::{sim_reset, sim_step};
 
-use crate::views::to_js;
+use crate::protocol::Backend;
 use backend::Backends;
 use episodes::LoadedEpisode;
 use scans::LoadedScan;
-use sgrv2::model::Policy;
-use sgrv2::sim::Env;
+use sgrv2::eval::ClosedLoopEpisode;
+use sgrv2::policy::Policy;
+use sgrv2::sim::{Task, task_by_name};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::rc::Rc;
-use wasm_bindgen::prelude::*;
-
-/// A closed-loop run in progress.
-struct SimRun {
-    env: Env,
-    task: &'static str,
-    seed: u64,
-}
+use wasm_bindgen::JsError;
 
 #[derive(Default)]
 struct State {
     backends: Backends,
     /// Models by `(name, backend)`.
-    models: HashMap<(String, &'static str), Rc<Policy>>,
+    models: HashMap<(String, Backend), Rc<Policy>>,
     /// The weights and config of every model loaded, to rebuild it on the other backend.
     model_files: HashMap<String, Rc<(String, Vec<u8>)>>,
     episodes: HashMap<String, Rc<LoadedEpisode>>,
     scan: Option<Rc<LoadedScan>>,
     /// Drops so far, for unique episode ids.
     drops: usize,
-    sim: Option<SimRun>,
+    /// The closed-loop run (out of the state while one of its steps runs).
+    sim: Option<ClosedLoopEpisode>,
+    /// Closed-loop resets so far: a step puts its episode back only if no reset came meanwhile.
+    sim_resets: u64,
 }
 
 thread_local! {
@@ -60,13 +59,14 @@ fn with_state<T>(f: impl FnOnce(&mut State) -> T) -> T {
     STATE.with(|s| f(&mut s.borrow_mut()))
 }
 
-/// A seed from JavaScript (a Number): a whole number from 0 to 2^53.
-fn seed_from(seed: f64) -> Result<u64, JsError> {
-    if seed.is_finite() && seed >= 0.0 && seed.fract() == 0.0 && seed <= 9_007_199_254_740_992.0 {
-        Ok(seed as u64)
-    } else {
-        Err(JsError::new(&format!("seed {seed}: not a whole number from 0 to 2^53")))
-    }
+/// `e` as the page's error.
+fn js_error(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+/// The suite's task `name`, or an error naming it.
+fn suite_task(name: &str) -> Result<&'static dyn Task, JsError> {
+    task_by_name(name).ok_or_else(|| JsError::new(&format!("task `{name}`: not in the suite")))
 }
 
 /// Milliseconds since the page started (the worker's clock).

@@ -6,8 +6,9 @@
 
 use super::episodes::{LoadedEpisode, store};
 use super::models::policy;
-use super::{now_ms, to_js, with_state};
-use crate::views::{Context, DropResult, PredictionView, ScanInfo};
+use super::record::{Context, prediction_record};
+use super::{js_error, now_ms, with_state};
+use crate::protocol::{DropResult, DroppedFile, PredictionRecord, ScanInfo};
 use sgrv2::data::{FileMap, Observation, PointCloud, Scan, fit_into_bounds, import_scan};
 use sgrv2::geometry::SceneBounds;
 use std::rc::Rc;
@@ -17,7 +18,7 @@ use wasm_bindgen::prelude::*;
 pub struct LoadedScan {
     /// Its points, the fit applied.
     cloud: PointCloud,
-    /// The RGB-D observation it came from, for its image and proprioception.
+    /// The RGB-D observation it came from, for its image.
     observation: Option<Observation>,
     /// The fit's translation.
     fit_offset: Option<[f64; 3]>,
@@ -27,33 +28,18 @@ pub struct LoadedScan {
     decode_ms: f64,
 }
 
-fn files_from(list: &js_sys::Array) -> Result<FileMap, JsError> {
+/// Reads dropped files. Episodes are stored as `drop<n>:<k>` (n counting drops); a scan is fitted
+/// into `bounds` when it misses them and kept for [`predict_scan`].
+pub fn import_files(dropped: Vec<DroppedFile>, bounds: SceneBounds) -> Result<DropResult, JsError> {
+    let started = now_ms();
     let mut files = FileMap::new("drop");
-    for item in list.iter() {
-        let field = |name: &str| js_sys::Reflect::get(&item, &name.into()).ok();
-        let path = field("path").and_then(|p| p.as_string()).ok_or_else(|| {
-            JsError::new("predictFiles: every file needs a `path` (its name or relative path)")
-        })?;
-        let bytes = field("bytes")
-            .filter(|b| b.is_instance_of::<js_sys::Uint8Array>())
-            .map(|b| js_sys::Uint8Array::from(b).to_vec())
-            .ok_or_else(|| JsError::new(&format!("{path}: no bytes (expected a Uint8Array)")))?;
-        files.insert(&path, bytes);
+    for file in dropped {
+        files.insert(&file.path, file.bytes.to_vec());
     }
     if files.is_empty() {
         return Err(JsError::new("the drop has no files"));
     }
-    Ok(files)
-}
-
-/// Reads dropped files (`[{path, bytes}]`). Returns `{type: "episodes", episodes: [...]}` (stored
-/// as `drop<n>:<k>`, n counting drops) or `{type: "scan", scan: {kind, summary, points, pointsInBounds, fitOffset,
-/// decodeMs}}`; the scan is kept for [`predict_scan`].
-#[wasm_bindgen(js_name = importFiles)]
-pub fn import_files(list: js_sys::Array, bounds_json: Option<String>) -> Result<JsValue, JsError> {
-    let started = now_ms();
-    let files = files_from(&list)?;
-    let scan = import_scan(&files).map_err(|e| JsError::new(&e.to_string()))?;
+    let scan = import_scan(&files).map_err(js_error)?;
     let decode_ms = now_ms() - started;
     let summary = scan.summary();
     let mut cloud = scan.cloud().unwrap_or_default();
@@ -69,26 +55,19 @@ pub fn import_files(list: js_sys::Array, bounds_json: Option<String>) -> Result<
                 .map(|(k, e)| store(format!("drop{drop}:{k}"), LoadedEpisode::new(e, decode_ms)))
                 .collect();
             with_state(|s| s.scan = None);
-            return to_js(&DropResult::Episodes { episodes: infos });
+            return Ok(DropResult::Episodes { episodes: infos });
         }
         Scan::Observation(obs) => ("rgbd", Some(obs)),
         Scan::Cloud { .. } => ("cloud", None),
     };
-    let bounds = match bounds_json {
-        Some(text) => serde_json::from_str::<SceneBounds>(&text)
-            .map_err(|e| JsError::new(&format!("bounds: {e}")))?,
-        None => SceneBounds::RLBENCH,
-    };
-    let inside =
-        |c: &PointCloud| c.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
-    let points_in_bounds = inside(&cloud);
+    let points_in_bounds = cloud.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
     let fit = fit_into_bounds(&cloud.xyz, &bounds);
     if let Some(fit) = &fit {
         fit.apply(&mut cloud.xyz);
     }
     let fit_offset = fit.map(|f| f.offset);
     let info = ScanInfo {
-        kind: kind.into(),
+        kind,
         summary: summary.clone(),
         points: cloud.len(),
         points_in_bounds,
@@ -97,33 +76,29 @@ pub fn import_files(list: js_sys::Array, bounds_json: Option<String>) -> Result<
     };
     let loaded = LoadedScan { cloud, observation, fit_offset, summary, decode_ms };
     with_state(|s| s.scan = Some(Rc::new(loaded)));
-    to_js(&DropResult::Scan { scan: info })
+    Ok(DropResult::Scan { scan: info })
 }
 
 /// Predicts on the dropped scan with model `model`.
-#[wasm_bindgen(js_name = predictScan)]
-pub async fn predict_scan(model: String) -> Result<JsValue, JsError> {
+pub async fn predict_scan(model: &str) -> Result<PredictionRecord, JsError> {
     let (scan, (backend, policy)) = with_state(|s| {
         let scan = s.scan.clone().ok_or_else(|| JsError::new("no scan has been dropped"))?;
-        Ok::<_, JsError>((scan, policy(s, &model)?))
+        Ok::<_, JsError>((scan, policy(s, model)?))
     })?;
     // A scan has no robot state: the gripper is taken as open at the start of an episode.
     let proprio = [1.0, 0.04, 0.04, 1.0];
-    let prediction = policy
-        .predict_cloud_async(&scan.cloud, proprio, &scan.summary)
-        .await
-        .map_err(|e| JsError::new(&e.to_string()))?;
-    PredictionView::new(
+    let prediction =
+        policy.predict_cloud_async(&scan.cloud, proprio, &scan.summary).await.map_err(js_error)?;
+    Ok(prediction_record(
         prediction,
         Context {
             source: scan.summary.clone(),
             backend,
-            model: &model,
+            model,
             truth: None,
             fit_offset: scan.fit_offset,
             decode_ms: scan.decode_ms,
             observation: scan.observation.as_ref(),
         },
-    )
-    .to_js()
+    ))
 }

@@ -4,11 +4,11 @@
 //! straight to the network; the output holds every aggregated and per-point output.
 
 use crate::info::network_config;
-use burn::prelude::*;
+use crate::options::BackendArg;
+use anyhow::Context;
 use sgrv2::model::NetworkInput;
-use sgrv2::tensor_file::{Array, TensorFile, output_arrays, write_floats};
-use sgrv2::weights::load_weights;
-use std::error::Error;
+use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, write_floats};
+use sgrv2::model::weights::load_weights;
 use std::path::PathBuf;
 use web_time::Instant;
 
@@ -30,28 +30,27 @@ pub struct Args {
     /// Where to write the outputs (safetensors).
     #[arg(long)]
     output: PathBuf,
+    #[command(flatten)]
+    backend: BackendArg,
 }
 
 /// Runs `sgrv2 forward`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut config = network_config(&args.preset, args.config.as_deref())?;
     let input_name = args.input.display().to_string();
-    let bytes =
-        std::fs::read(&args.input).map_err(|e| format!("{input_name}: cannot read: {e}"))?;
+    let bytes = std::fs::read(&args.input).with_context(|| format!("{input_name}: cannot read"))?;
     let file = TensorFile::parse(&bytes, &input_name)?;
     let prefixes = ["input."];
-    let get = |name: &str| -> Result<Array<f32>, Box<dyn Error>> {
+    let get = |name: &str| -> anyhow::Result<Array<f32>> {
         file.floats(name, &prefixes)?
-            .ok_or_else(|| format!("{input_name}: no tensor `{name}` (or `input.{name}`)").into())
+            .with_context(|| format!("{input_name}: no tensor `{name}` (or `input.{name}`)"))
     };
     let (xyz, rgb, proprio) = (get("xyz")?, get("rgb")?, get("proprio")?);
     let semantic = file.floats("semantic", &prefixes)?;
     let [batch, points] = match xyz.shape.as_slice() {
         [b, n, 3] => [*b, *n],
         other => {
-            return Err(
-                format!("{input_name}: `xyz` has shape {other:?}, expected [B, N, 3]").into()
-            );
+            anyhow::bail!("{input_name}: `xyz` has shape {other:?}, expected [B, N, 3]");
         }
     };
     if let Some(s) = &semantic {
@@ -62,18 +61,17 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
                 config.semantic_channels = Some(*c);
             }
             other => {
-                return Err(format!(
+                anyhow::bail!(
                     "{input_name}: `semantic` has shape {other:?}, expected [{batch}, S, {points}]"
-                )
-                .into());
+                );
             }
         }
     }
-    let device = Device::flex();
+    let device = args.backend.device()?;
     let mut model = config.init(&device);
     let weights_name = args.weights.display().to_string();
     let weights =
-        std::fs::read(&args.weights).map_err(|e| format!("{weights_name}: cannot read: {e}"))?;
+        std::fs::read(&args.weights).with_context(|| format!("{weights_name}: cannot read"))?;
     let report = load_weights(&mut model, weights, &weights_name)?;
     let t = Instant::now();
     let input = NetworkInput::from_arrays(
@@ -85,12 +83,12 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         semantic.as_ref().map(|s| s.values.as_slice()),
         &device,
     )
-    .map_err(|e| format!("{input_name}: {e}"))?;
+    .with_context(|| input_name.clone())?;
     let out = model.forward(&input);
     let arrays = output_arrays(&out)?;
     let seconds = t.elapsed().as_secs_f64();
     std::fs::write(&args.output, write_floats(&arrays)?)
-        .map_err(|e| format!("{}: cannot write: {e}", args.output.display()))?;
+        .with_context(|| format!("{}: cannot write", args.output.display()))?;
     println!(
         "forward of preset `{}` on {batch} x {points} points: {:.1} ms; {} weight tensors loaded, {} \
          unused; wrote {}",

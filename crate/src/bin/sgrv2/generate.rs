@@ -2,12 +2,10 @@
 //! RLBench's on-disk layout (`DIR/<task>/variation0/episodes/episode<k>/`, episode k from seed S + k);
 //! `sgrv2 generate --list` prints the tasks.
 
-use sgrv2::data::rlbench_writer::{
-    descriptions_pickle, encode_rgb_png, episode_files, write_files,
-};
+use sgrv2::data::rlbench::writer::encode_rgb_png;
+use sgrv2::data::rlbench::{VariationFolder, write_files};
 use sgrv2::sim::sheet::contact_sheet;
-use sgrv2::sim::{all_tasks, demonstrate, task_by_name};
-use std::error::Error;
+use sgrv2::sim::{all_tasks, demonstrate};
 use std::path::PathBuf;
 use web_time::Instant;
 
@@ -36,7 +34,7 @@ pub struct Args {
 }
 
 /// Runs `sgrv2 generate`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     if args.list {
         for task in all_tasks() {
             println!("{:<30} {}", task.name(), task.description());
@@ -46,27 +44,21 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     let name = args.task.as_deref().unwrap_or_default();
     let tasks = match name {
         "all" => all_tasks().to_vec(),
-        _ => vec![task_by_name(name).ok_or_else(|| {
-            let names: Vec<&str> = all_tasks().iter().map(|t| t.name()).collect();
-            format!("--task {name}: unknown; the tasks are {}", names.join(", "))
-        })?],
+        _ => vec![crate::options::task(name)?],
     };
     let out = args.out.clone().unwrap_or_default();
     for task in tasks {
-        let variation = out.join(task.name()).join("variation0");
-        std::fs::create_dir_all(&variation)
-            .map_err(|e| format!("{}: cannot create: {e}", variation.display()))?;
-        std::fs::write(
-            variation.join("variation_descriptions.pkl"),
-            descriptions_pickle(&[task.instruction()]),
-        )?;
+        let root = format!("{}/variation0", task.name());
+        let variation = out.join(&root);
+        let mut folder = VariationFolder::new(&root, &[task.instruction()]);
+        write_files(&out, &folder.take_files())?;
         let started = Instant::now();
         let mut frames = 0;
         for k in 0..args.episodes {
             let demo = demonstrate(task, args.seed + k)?;
             frames += demo.episode.frames.len();
-            let dir = variation.join("episodes").join(format!("episode{k}"));
-            write_files(&dir, &episode_files(&demo.episode)?)?;
+            folder.add_episode(k as usize, &demo.episode)?;
+            write_files(&out, &folder.take_files())?;
             if k == 0 && args.contact_sheet {
                 let mut rows = vec![0];
                 rows.extend(&demo.keyframes);

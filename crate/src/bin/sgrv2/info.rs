@@ -1,9 +1,9 @@
 //! `sgrv2 info --preset P`: the network's layers and its parameter counts per part.
 
-use burn::prelude::*;
+use crate::options::BackendArg;
+use anyhow::Context;
 use sgrv2::model::SgrV2Config;
 use sgrv2::model::params::state_dict_shapes;
-use std::error::Error;
 
 /// Arguments of `sgrv2 info`.
 #[derive(clap::Args)]
@@ -20,24 +20,25 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    backend: BackendArg,
 }
 
 /// Resolves `--preset` / `--config` to a network configuration.
 pub fn network_config(
     preset: &str,
     config: Option<&std::path::Path>,
-) -> Result<SgrV2Config, Box<dyn Error>> {
+) -> anyhow::Result<SgrV2Config> {
     let config: SgrV2Config = match config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+                .with_context(|| format!("{}: cannot read", path.display()))?;
             let config: SgrV2Config =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-            config.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+                serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
+            config.validate().with_context(|| format!("{}", path.display()))?;
             config
         }
-        None => SgrV2Config::by_name(preset)
-            .ok_or_else(|| format!("--preset {preset}: not one of xl, l, b, s, tiny"))?,
+        None => crate::options::preset("--preset", preset)?,
     };
     Ok(config)
 }
@@ -63,12 +64,12 @@ fn part(name: &str) -> String {
 }
 
 /// Runs `sgrv2 info`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut config = network_config(&args.preset, args.config.as_deref())?;
     if args.semantic {
         config = config.with_semantic();
     }
-    let model = config.init(&Device::flex());
+    let model = config.init(&args.backend.device()?);
     let shapes = state_dict_shapes(&model);
     let mut parts: Vec<(String, usize, usize)> = Vec::new();
     for (name, shape) in &shapes {

@@ -1,10 +1,10 @@
 //! `sgrv2 inspect <episode-dir> [--frame K] [--json]`: what an episode holds, as the policy will see it.
 
+use anyhow::Context;
 use serde::Serialize;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{Episode, KeyframeAction, discover_keyframes, keyframe_action};
 use sgrv2::geometry::{PinholeIntrinsics, RotationBins, SceneBounds};
-use std::error::Error;
 use std::path::PathBuf;
 
 /// Arguments of `sgrv2 inspect`.
@@ -56,9 +56,9 @@ struct Report {
     warnings: Vec<String>,
 }
 
-fn report(episode: &Episode, frame: usize) -> Result<Report, Box<dyn Error>> {
+fn report(episode: &Episode, frame: usize) -> anyhow::Result<Report> {
     let bounds = SceneBounds::RLBENCH;
-    let obs = episode.frames.get(frame).ok_or_else(|| {
+    let obs = episode.frames.get(frame).with_context(|| {
         format!("--frame {frame}: the episode has frames 0 to {}", episode.frames.len() - 1)
     })?;
     let cameras: Vec<CameraReport> = obs
@@ -164,20 +164,20 @@ fn print_text(r: &Report) {
 }
 
 /// Runs `sgrv2 inspect`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     let episode = import_episode_dir(&args.episode)?;
     let r = report(&episode, args.frame)?;
     if let Some(path) = &args.contact_sheet {
         let mut rows = vec![0];
         rows.extend(r.keyframes.iter().map(|k| k.frame));
         let sheet = sgrv2::sim::sheet::contact_sheet(&episode, &rows, 2);
-        let png = sgrv2::data::rlbench_writer::encode_rgb_png(
+        let png = sgrv2::data::rlbench::writer::encode_rgb_png(
             sheet.width,
             sheet.height,
             &sheet.data,
             "sheet",
         )?;
-        std::fs::write(path, png).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        std::fs::write(path, png).with_context(|| format!("{}: cannot write", path.display()))?;
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);

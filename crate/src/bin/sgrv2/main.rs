@@ -6,6 +6,7 @@ mod forward;
 mod generate;
 mod info;
 mod inspect;
+mod options;
 mod predict;
 mod ship;
 mod site;
@@ -69,7 +70,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }

@@ -1,13 +1,13 @@
 //! `sgrv2 predict --model DIR <episode-dir> [--frame K] [--json]`: the policy on one observation of an
 //! episode, beside the episode's own next keyframe.
 
-use burn::prelude::*;
+use crate::options::BackendArg;
+use anyhow::Context;
 use serde::Serialize;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{KeyframeAction, discover_keyframes, keyframe_action};
 use sgrv2::geometry::RotationBins;
-use sgrv2::model::{Policy, Prediction, StageTimings};
-use std::error::Error;
+use sgrv2::policy::{Policy, Prediction, StageTimings};
 use std::path::PathBuf;
 
 /// Arguments of `sgrv2 predict`.
@@ -27,6 +27,8 @@ pub struct Args {
     /// Print JSON (with the per-point targets and weights).
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    backend: BackendArg,
 }
 
 #[derive(Serialize)]
@@ -101,11 +103,11 @@ fn print_text(r: &Report) {
 }
 
 /// Runs `sgrv2 predict`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
-    let device = Device::flex();
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let device = args.backend.device()?;
     let policy = Policy::load_dir(&args.model, &device)?;
     let episode = import_episode_dir(&args.episode)?;
-    let obs = episode.frames.get(args.frame).ok_or_else(|| {
+    let obs = episode.frames.get(args.frame).with_context(|| {
         format!("--frame {}: the episode has frames 0 to {}", args.frame, episode.frames.len() - 1)
     })?;
     let keyframes = discover_keyframes(&episode);

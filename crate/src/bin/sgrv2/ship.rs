@@ -3,16 +3,16 @@
 //! checkpoints, offline errors on held-out demonstrations — and writes `models/T/`: `config.json`,
 //! `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
 
-use crate::eval::{Report, evaluate};
+use crate::eval::evaluate_with_progress;
+use crate::options::BackendArg;
 use crate::train;
-use burn::prelude::Device;
-use sgrv2::eval::EVAL_SEED_OFFSET;
-use sgrv2::model::Policy;
+use anyhow::Context;
+use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
+use sgrv2::policy::Policy;
 use sgrv2::sim::task_by_name;
 use sgrv2::train::StepLog;
-use sgrv2::train::trainer::{last_checkpoints, read_log, wall_seconds};
+use sgrv2::train::{last_checkpoints, read_log, wall_seconds};
 use sha2::{Digest, Sha256};
-use std::error::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -37,24 +37,26 @@ pub struct Args {
     /// Held-out demonstrations for the offline errors (seeds from 200,000).
     #[arg(long, default_value_t = 5)]
     heldout: u64,
+    #[command(flatten)]
+    backend: BackendArg,
 }
 
 /// What `evaluate` reports of the shipped model and of the last 5 checkpoints.
 #[derive(serde::Serialize)]
 struct ShippedEval {
     /// The shipped (final) model.
-    model: Report,
+    model: EvalReport,
     /// The paper's protocol: the last 5 checkpoints.
-    last_5_checkpoints: Report,
+    last_5_checkpoints: EvalReport,
 }
 
-fn sha256(path: &Path) -> Result<String, Box<dyn Error>> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn sha256(path: &Path) -> anyhow::Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}", path.display()))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
-fn copy(from: &Path, to: &Path) -> Result<(), Box<dyn Error>> {
-    std::fs::copy(from, to).map_err(|e| format!("{} -> {}: {e}", from.display(), to.display()))?;
+fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
+    std::fs::copy(from, to).with_context(|| format!("{} -> {}", from.display(), to.display()))?;
     Ok(())
 }
 
@@ -67,7 +69,7 @@ fn card(
     eval: &ShippedEval,
     heldout: u64,
     hashes: &[(&str, String)],
-) -> Result<String, Box<dyn Error>> {
+) -> anyhow::Result<String> {
     let config = std::fs::read_to_string(run.join("train_config.json"))?;
     let config: sgrv2::train::TrainConfig = serde_json::from_str(&config)?;
     let description = task_by_name(task).map_or("", |t| t.description());
@@ -157,32 +159,28 @@ fn card(
 }
 
 /// Runs `sgrv2 ship`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
-    task_by_name(&args.task)
-        .ok_or_else(|| format!("--task {}: unknown (see sgrv2 generate --list)", args.task))?;
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    crate::options::task(&args.task)?;
     let run = args.runs.join(&args.task);
     if !run.join("model").join("model.safetensors").is_file() {
-        train::run(&train::shipped(&args.task, run.clone(), run.join("log.jsonl").is_file()))?;
+        let resume = run.join("log.jsonl").is_file();
+        train::run(&train::shipped(&args.task, run.clone(), resume, args.backend.clone()))?;
     }
     let log = read_log(&run)?;
     let wall = wall_seconds(&log);
     let last = last_checkpoints(&run, 5)?;
     eprintln!("evaluating {} ...", run.display());
-    let model = evaluate(
-        &[run.join("model")],
-        &args.task,
-        args.episodes,
-        EVAL_SEED_OFFSET,
-        args.heldout,
-        false,
-    )?;
-    let last_5_checkpoints =
-        evaluate(&last, &args.task, args.checkpoint_episodes, EVAL_SEED_OFFSET, 0, false)?;
+    let settings =
+        EvalSettings { heldout: args.heldout, ..EvalSettings::new(&args.task, args.episodes) };
+    let model = evaluate_with_progress(&[run.join("model")], &settings, &args.backend, false)?;
+    let settings =
+        EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
+    let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
     let out = args.models.join(&args.task);
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
     // Saved again rather than copied: the weights file in its canonical byte layout.
-    Policy::load_dir(&run.join("model"), &Device::flex())?.save_dir(&out)?;
+    Policy::load_dir(&run.join("model"), &args.backend.device()?)?.save_dir(&out)?;
     copy(&run.join("loss_curve.svg"), &out.join("loss_curve.svg"))?;
     std::fs::write(out.join("eval.json"), serde_json::to_string_pretty(&eval)?)?;
     let hashes = vec![

@@ -6,9 +6,9 @@
 //! checkpoints. Results go to a Markdown table, a JSON file and, for `demos`, an SVG chart.
 
 use crate::train::shipped_argv;
+use anyhow::Context;
 use serde::Serialize;
 use sgrv2::train::plot::{Series, line_chart};
-use std::error::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -100,8 +100,8 @@ fn finished(run: &Path) -> bool {
     run.join("model").join("model.safetensors").is_file()
 }
 
-fn spawn(argv: &[String], log: &Path) -> Result<Child, Box<dyn Error>> {
-    let file = std::fs::File::create(log).map_err(|e| format!("{}: {e}", log.display()))?;
+fn spawn(argv: &[String], log: &Path) -> anyhow::Result<Child> {
+    let file = std::fs::File::create(log).with_context(|| format!("{}", log.display()))?;
     Ok(Command::new(std::env::current_exe()?)
         .args(argv)
         .stdout(file.try_clone()?)
@@ -111,7 +111,7 @@ fn spawn(argv: &[String], log: &Path) -> Result<Child, Box<dyn Error>> {
 }
 
 /// Trains the missing runs of `jobs`, `parallel` at a time, resuming any that were cut off.
-fn train_missing(jobs: Vec<Job>, parallel: usize) -> Result<(), Box<dyn Error>> {
+fn train_missing(jobs: Vec<Job>, parallel: usize) -> anyhow::Result<()> {
     let mut queue: Vec<Job> = jobs.into_iter().filter(|j| !finished(&j.run)).collect();
     queue.reverse();
     let total = queue.len();
@@ -150,7 +150,7 @@ fn train_missing(jobs: Vec<Job>, parallel: usize) -> Result<(), Box<dyn Error>> 
                 let _ = child.kill();
                 let _ = child.wait();
             }
-            return Err(message.into());
+            anyhow::bail!(message);
         }
         running = still;
     }
@@ -158,10 +158,7 @@ fn train_missing(jobs: Vec<Job>, parallel: usize) -> Result<(), Box<dyn Error>> 
 }
 
 /// Evaluates the runs, `parallel` child `sgrv2 eval` processes at a time; returns (mean, spread).
-fn evaluate_runs(
-    runs: &[(PathBuf, String)],
-    common: &Common,
-) -> Result<Vec<(f64, f64)>, Box<dyn Error>> {
+fn evaluate_runs(runs: &[(PathBuf, String)], common: &Common) -> anyhow::Result<Vec<(f64, f64)>> {
     let mut results = vec![(f64::NAN, f64::NAN); runs.len()];
     for chunk in (0..runs.len()).collect::<Vec<_>>().chunks(common.jobs.max(1)) {
         let children = chunk
@@ -194,16 +191,15 @@ fn evaluate_runs(
                     .spawn()?;
                 Ok((i, child))
             })
-            .collect::<Result<Vec<_>, Box<dyn Error>>>()?;
+            .collect::<anyhow::Result<Vec<_>>>()?;
         for (i, child) in children {
             let out = child.wait_with_output()?;
             if !out.status.success() {
-                return Err(format!(
+                anyhow::bail!(
                     "evaluating {}: {}",
                     runs[i].0.display(),
                     String::from_utf8_lossy(&out.stderr)
-                )
-                .into());
+                );
             }
             let report: serde_json::Value = serde_json::from_slice(&out.stdout)?;
             let get = |k: &str| report[k].as_f64().unwrap_or(f64::NAN);
@@ -213,7 +209,7 @@ fn evaluate_runs(
     Ok(results)
 }
 
-fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> Result<(), Box<dyn Error>> {
+fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> anyhow::Result<()> {
     let with = |ext: &str| common.out.with_extension(ext);
     if let Some(dir) = common.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
@@ -224,7 +220,7 @@ fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> Result<(), Box<dy
     Ok(())
 }
 
-fn ablations(args: &AblationArgs) -> Result<(), Box<dyn Error>> {
+fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
     let c = &args.common;
     let run_of = |variant: &str, task: &str| {
         if variant == "none" {
@@ -283,7 +279,7 @@ fn ablations(args: &AblationArgs) -> Result<(), Box<dyn Error>> {
     write_outputs(c, &md, &cells)
 }
 
-fn demos(args: &DemoArgs) -> Result<(), Box<dyn Error>> {
+fn demos(args: &DemoArgs) -> anyhow::Result<()> {
     let c = &args.common;
     let run_of = |n: u64| {
         if n == 5 {
@@ -338,12 +334,12 @@ fn demos(args: &DemoArgs) -> Result<(), Box<dyn Error>> {
     write_outputs(c, &md, &cells)?;
     let svg = c.out.with_extension("svg");
     std::fs::write(&svg, line_chart(&title, "demonstrations", "success (%)", &series, false))
-        .map_err(|e| format!("{}: {e}", svg.display()))?;
+        .with_context(|| format!("{}", svg.display()))?;
     Ok(())
 }
 
 /// Runs `sgrv2 study`.
-pub fn run(study: &Study) -> Result<(), Box<dyn Error>> {
+pub fn run(study: &Study) -> anyhow::Result<()> {
     match study {
         Study::Ablations(args) => ablations(args),
         Study::Demos(args) => demos(args),

@@ -2,13 +2,14 @@
 //! RLBench-layout dataset folder, with the authors' recipe; progress bar, JSON-lines log,
 //! checkpoints, `--resume`, a loss-curve picture, and the policy folder `<out>/model/` at the end.
 
+use crate::options::BackendArg;
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
-use sgrv2::model::{PolicyConfig, SgrV2Config};
-use sgrv2::sim::{demonstrate, task_by_name};
+use sgrv2::policy::PolicyConfig;
+use sgrv2::sim::demonstrate;
 use sgrv2::train::plot::{Series, line_chart, smooth};
-use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train};
-use std::error::Error;
+use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train_on};
 use std::path::{Path, PathBuf};
 
 /// The ablations of the paper's Table 3.
@@ -80,6 +81,8 @@ pub struct Args {
     /// Continue the run in `--out` from its last checkpoint.
     #[arg(long)]
     resume: bool,
+    #[command(flatten)]
+    backend: BackendArg,
 }
 
 /// The settings of the shipped models (`models/<task>/`): `tiny` on 5 demonstrations (seeds 0-4),
@@ -88,7 +91,7 @@ pub struct Args {
 /// 20,000).
 // NOTE: the authors' 20,000 steps of batch 16 take about 4 hours per task at tiny's speed here;
 // the shipped 1,500 of batch 8 keep their 200 warm-up steps (13 % of the run, theirs 1 %).
-pub fn shipped(task: &str, out: PathBuf, resume: bool) -> Args {
+pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     Args {
         task: Some(task.into()),
         data: None,
@@ -107,6 +110,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool) -> Args {
         no_demo_augmentation: false,
         out,
         resume,
+        backend,
     }
 }
 
@@ -126,9 +130,8 @@ pub fn shipped_command(task: &str, out: &Path) -> String {
 }
 
 /// The training configuration these arguments describe: the authors' recipe with the overrides.
-pub fn train_config(args: &Args) -> Result<TrainConfig, Box<dyn Error>> {
-    let mut network = SgrV2Config::by_name(&args.preset)
-        .ok_or_else(|| format!("--preset {}: not one of xl, l, b, s, tiny", args.preset))?;
+pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
+    let mut network = crate::options::preset("--preset", &args.preset)?;
     if let Some(points) = args.points {
         network.num_points = points;
     }
@@ -160,24 +163,21 @@ pub fn demonstrations(
     data: Option<&Path>,
     demos: u64,
     seed: u64,
-) -> Result<Vec<Episode>, Box<dyn Error>> {
+) -> anyhow::Result<Vec<Episode>> {
     match (task, data) {
         (Some(name), None) => {
-            let task = task_by_name(name)
-                .ok_or_else(|| format!("--task {name}: unknown (see sgrv2 generate --list)"))?;
+            let task = crate::options::task(name)?;
             (0..demos).map(|k| Ok(demonstrate(task, seed + k)?.episode)).collect()
         }
         (None, Some(dir)) => {
             let files = FileMap::from_dir(dir)?;
             let found = find_episodes(&files);
             if found.is_empty() {
-                return Err(
-                    format!("{}: no RLBench episode below this folder", dir.display()).into()
-                );
+                anyhow::bail!("{}: no RLBench episode below this folder", dir.display());
             }
             Ok(found.iter().map(|at| import_episode(&files, at)).collect::<Result<_, _>>()?)
         }
-        _ => Err("give --task (a suite task) or --data (a dataset folder)".into()),
+        _ => anyhow::bail!("give --task (a suite task) or --data (a dataset folder)"),
     }
 }
 
@@ -203,15 +203,16 @@ pub fn loss_curve(log: &[StepLog], title: &str) -> String {
 }
 
 /// Runs `sgrv2 train`.
-pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
+pub fn run(args: &Args) -> anyhow::Result<()> {
     let config = train_config(args)?;
+    let device = args.backend.device()?;
     let episodes =
         demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;
     let set = TrainingSet::new(episodes, config.demo_augmentation, config.policy.bounds);
     eprintln!(
         "training {} ({} parameters) on {} samples from {} demonstrations: {} steps of batch {}",
         config.policy.network.name,
-        config.policy.network.init(&burn::prelude::Device::flex()).trainable_params(),
+        config.policy.network.init(&device).trainable_params(),
         set.len(),
         set.episodes().len(),
         config.steps,
@@ -222,7 +223,7 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
         ProgressStyle::with_template("{bar:30} {pos}/{len} steps, {per_sec}, ETA {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
     let data = match (&args.task, &args.data) {
         (Some(task), _) => serde_json::json!({
             "task": task, "demos": args.demos, "demo_seeds": (args.demo_seed..args.demo_seed + args.demos).collect::<Vec<_>>()
@@ -234,8 +235,8 @@ pub fn run(args: &Args) -> Result<(), Box<dyn Error>> {
     };
     let data_path = args.out.join("data.json");
     std::fs::write(&data_path, serde_json::to_string_pretty(&data)?)
-        .map_err(|e| format!("{}: {e}", data_path.display()))?;
-    let trained = train(&config, &set, &args.out, args.resume, |line| {
+        .with_context(|| format!("{}", data_path.display()))?;
+    let trained = train_on(&device, &config, &set, &args.out, args.resume, |line| {
         bar.set_position(line.step as u64 + 1);
         bar.set_message(format!(
             "loss {:.3} (translation {:.3}, rotation {:.3}, gripper {:.3}, collision {:.3})",

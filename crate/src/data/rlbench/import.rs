@@ -5,9 +5,9 @@
 //! An episode folder holds `low_dim_obs.pkl` and, per camera, `<camera>_rgb/<t>.png` (8-bit RGB) and
 //! `<camera>_depth/<t>.png` (24-bit depth between that frame's near and far).
 
-use super::image::{DepthEncoding, decode_depth_png, decode_rgb_png};
+use super::images::{DepthEncoding, decode_depth_png, decode_rgb_png};
 use super::low_dim::{LowDimObservation, parse_low_dim, parse_variation_number};
-use super::{CameraView, DataError, Episode, FileMap, Observation};
+use crate::data::{CameraView, DataError, Episode, FileMap, Observation};
 use crate::geometry::{Camera, PinholeIntrinsics, Pose};
 
 /// The cameras the policy uses, in the order their points are concatenated.

@@ -2,7 +2,7 @@
 //! (`d = (R * 65536 + G * 256 + B) / (2^24 - 1)`, metric `near + d * (far - near)`) or as 16-bit
 //! millimetres (the common RGB-D scanner format).
 
-use super::{DataError, DepthImage, RgbImage};
+use crate::data::{DataError, DepthImage, RgbImage};
 use png::{BitDepth, ColorType, Transformations};
 use std::io::Cursor;
 

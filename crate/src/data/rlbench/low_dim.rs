@@ -7,7 +7,7 @@
 //! dtype is sometimes only its state (byte order, no name), so the item size is inferred from the byte
 //! count. Numpy scalars arrive as `(dtype, raw bytes)`.
 
-use super::DataError;
+use crate::data::DataError;
 use serde_pickle::{DeOptions, HashableValue, Value};
 use std::collections::BTreeMap;
 

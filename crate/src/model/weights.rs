@@ -8,7 +8,7 @@
 //! is not needed. A leading wrapper prefix (`_sgr_net.module.` in the authors' checkpoints,
 //! `module.` from DataParallel) is dropped.
 
-use crate::model::{ModelError, SgrV2};
+use super::{ModelError, SgrV2};
 use burn::store::{
     ApplyError, BurnToPyTorchAdapter, FloatCastAdapter, ModuleAdapter, ModuleSnapshot,
     PyTorchToBurnAdapter, SafetensorsStore,

@@ -18,9 +18,9 @@
 //! a scan's points with [`rgbd_points`], which drops them.
 
 use super::camera_json::{ScanDepth, parse_camera_json};
-use super::image::{decode_depth_png, decode_rgb_png};
-use super::samples::FINGER_JOINT_MAX;
-use super::{CameraView, DataError, FileMap, Observation, PointCloud};
+use crate::data::rlbench::images::{decode_depth_png, decode_rgb_png};
+use crate::data::samples::FINGER_JOINT_MAX;
+use crate::data::{CameraView, DataError, FileMap, Observation, PointCloud};
 use crate::geometry::{Pose, Quaternion, SceneBounds};
 
 /// The name of a scan's one camera view.
@@ -120,8 +120,8 @@ pub fn rgbd_points(obs: &Observation) -> PointCloud {
 
 #[cfg(test)]
 mod tests {
-    use super::super::image::tests::encode_rgb;
     use super::*;
+    use crate::data::rlbench::images::tests::encode_rgb;
 
     /// A 16-bit grey PNG.
     fn encode_grey16(width: u32, height: u32, values: &[u16]) -> Vec<u8> {

@@ -27,8 +27,8 @@
 //! numbers]}`, where `extrinsic` is Open3D's **world-to-camera** matrix, column-major (it is inverted
 //! here).
 
-use super::DataError;
-use super::image::{DepthEncoding, MAX_IMAGE_SIDE};
+use crate::data::DataError;
+use crate::data::rlbench::images::{DepthEncoding, MAX_IMAGE_SIDE};
 use crate::geometry::{Camera, PinholeIntrinsics};
 use nalgebra::Matrix4;
 use serde_json::{Map, Value};

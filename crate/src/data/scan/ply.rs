@@ -17,7 +17,7 @@
 //! ascii file that writes them is refused with the line at fault; binary files carry NaN as usual.)
 
 use super::cloud_file::{CloudBuilder, GREY, channel_from_float, channel_from_int};
-use super::{DataError, PointCloud};
+use crate::data::{DataError, PointCloud};
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{PropertyAccess, PropertyAccessResult, PropertyType};
 use std::io::Cursor;

@@ -3,7 +3,7 @@
 //! RLBench's own loader, read them back.
 
 use super::pickle_writer::{PickleValue, PickleWriter};
-use super::{DataError, Episode, FileMap, Observation};
+use crate::data::{DataError, Episode, FileMap, Observation};
 
 /// The image fields RLBench keeps in a pickled observation (always `None` there: images live in PNGs).
 const IMAGE_FIELDS: [&str; 5] = ["left_shoulder", "right_shoulder", "overhead", "wrist", "front"];
@@ -145,6 +145,42 @@ pub fn episode_files(episode: &Episode) -> Result<FileMap, DataError> {
     }
     files.insert("low_dim_obs.pkl", low_dim_pickle(episode));
     Ok(files)
+}
+
+/// A task's variation folder in RLBench's layout, as files under `root` (for example
+/// `push_button/variation0`): `variation_descriptions.pkl` and `episodes/episode<k>/...`. The one
+/// folder writer: `sgrv2 generate` writes it to disk episode by episode, `sgrv2 site` zips it.
+pub struct VariationFolder {
+    root: String,
+    files: FileMap,
+}
+
+impl VariationFolder {
+    /// A folder at `root` whose `variation_descriptions.pkl` holds `descriptions`.
+    pub fn new(root: &str, descriptions: &[&str]) -> Self {
+        let mut files = FileMap::new(root.to_string());
+        files.insert(
+            &format!("{root}/variation_descriptions.pkl"),
+            descriptions_pickle(descriptions),
+        );
+        Self { root: root.into(), files }
+    }
+
+    /// Adds `episode` as `episodes/episode<k>/`.
+    pub fn add_episode(&mut self, k: usize, episode: &Episode) -> Result<(), DataError> {
+        let episode_files = episode_files(episode)?;
+        for path in episode_files.paths() {
+            let bytes = episode_files.get(path).unwrap_or_default().to_vec();
+            self.files.insert(&format!("{}/episodes/episode{k}/{path}", self.root), bytes);
+        }
+        Ok(())
+    }
+
+    /// The files added since the last call (paths start with `root`), leaving the folder empty, so
+    /// that long datasets are written episode by episode.
+    pub fn take_files(&mut self) -> FileMap {
+        std::mem::replace(&mut self.files, FileMap::new(self.root.clone()))
+    }
 }
 
 /// Writes every file of `files` under `dir`.

@@ -3,11 +3,11 @@
 //!
 //! 1. Every `.zip` is expanded first, its files under a folder named as the archive (`scan.zip/...`), so
 //!    messages name the archive; the zip's own bytes are not kept. Zips inside zips are not expanded.
-//! 2. RLBench episodes (folders holding `low_dim_obs.pkl`, [`super::rlbench`]) anywhere in the files:
+//! 2. RLBench episodes (folders holding `low_dim_obs.pkl`, [`crate::data::rlbench`]) anywhere in the files:
 //!    all of them are read, [`Scan::Episodes`]. Other files beside them are ignored.
 //! 3. Else exactly one `.ply` ([`super::ply`]) or `.pcd` ([`super::pcd`]) file and no PNG or JSON:
 //!    [`Scan::Cloud`].
-//! 4. Else exactly two `.png` and one `.json`: an RGB-D scan ([`super::rgbd_scan`],
+//! 4. Else exactly two `.png` and one `.json`: an RGB-D scan ([`super::rgbd`],
 //!    [`super::camera_json`]), [`Scan::Observation`]. The depth PNG is the one with `depth` in its file
 //!    name; when the names do not tell, the one that is 16-bit grey.
 //! 5. Anything else is a [`DataError::UnsupportedScan`] listing the files and what is accepted.
@@ -18,9 +18,10 @@
 
 use super::pcd::read_pcd;
 use super::ply::read_ply;
-use super::rgbd_scan::{import_rgbd, rgbd_points};
-use super::zip_files::expand_zip_into;
-use super::{DataError, Episode, FileMap, Observation, PointCloud, find_episodes, import_episode};
+use super::rgbd::{import_rgbd, rgbd_points};
+use super::zip_archive::expand_zip_into;
+use crate::data::rlbench::{find_episodes, import_episode};
+use crate::data::{DataError, Episode, FileMap, Observation, PointCloud};
 use std::borrow::Cow;
 use std::collections::BTreeSet;
 use std::io::Cursor;
@@ -253,9 +254,9 @@ fn unsupported(
 
 #[cfg(test)]
 mod tests {
-    use super::super::image::tests::encode_rgb;
-    use super::super::zip_files::zip_file_map;
+    use super::super::zip_archive::zip_file_map;
     use super::*;
+    use crate::data::rlbench::images::tests::encode_rgb;
 
     const PLY: &str = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n\
                        property float z\nend_header\n0 0 1\n0.5 0.5 1\n";

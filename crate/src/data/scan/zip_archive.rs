@@ -11,7 +11,7 @@
 //! Writing deflates every file, in path order, with the zip format's fixed 1980-01-01 timestamp, so the
 //! same map always gives the same bytes.
 
-use super::{DataError, FileMap};
+use crate::data::{DataError, FileMap};
 use std::io::{Cursor, Read, Write};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, ZipArchive, ZipWriter};

@@ -3,7 +3,7 @@
 //! infinite (how organized clouds mark pixels without a reading) are dropped, each kept point
 //! remembering its index in the file.
 
-use super::{DataError, PointCloud};
+use crate::data::{DataError, PointCloud};
 
 /// The colour (on every channel) of points from a file that stores none.
 pub const GREY: u8 = 128;

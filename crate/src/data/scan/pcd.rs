@@ -36,8 +36,8 @@
 
 use super::cloud_file::{CloudBuilder, GREY, channel_from_float, channel_from_int};
 use super::lzf::lzf_decompress;
-use super::zip_files::MAX_ZIP_EXPANDED_BYTES;
-use super::{DataError, PointCloud};
+use super::zip_archive::MAX_ZIP_EXPANDED_BYTES;
+use crate::data::{DataError, PointCloud};
 
 /// The longest header accepted, in lines: a real one has about ten.
 const MAX_HEADER_LINES: usize = 64;

@@ -1,7 +1,7 @@
 //! Named arrays in safetensors files, for the parity tool (`sgrv2 forward`) and its tests: read f32 /
 //! int arrays by name (an optional prefix such as `input.` is tolerated), write f32 arrays.
 
-use crate::model::ModelError;
+use super::ModelError;
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 
 /// An array read from a file: its shape and values.
@@ -131,10 +131,8 @@ pub fn to_array<const D: usize>(
 /// The network's outputs under the parity tool's names (`translation`, `rotation_probs`, ...).
 ///
 /// # Shapes
-/// As [`crate::model::SgrV2Output`]'s fields (`translation [B, 3]`, ..., `point_weights_* [B, N]`).
-pub fn output_arrays(
-    out: &crate::model::SgrV2Output,
-) -> Result<Vec<(String, Array<f32>)>, ModelError> {
+/// As [`super::SgrV2Output`]'s fields (`translation [B, 3]`, ..., `point_weights_* [B, N]`).
+pub fn output_arrays(out: &super::SgrV2Output) -> Result<Vec<(String, Array<f32>)>, ModelError> {
     Ok(vec![
         ("translation".into(), to_array(out.translation.clone())?),
         ("rotation_probs".into(), to_array(out.rotation_probs.clone())?),

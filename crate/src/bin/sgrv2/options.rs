@@ -1,0 +1,54 @@
+//! The options several commands share, resolved in one place each: `--backend` (every command that
+//! runs a network), the network presets (`--preset`, `--presets`) and the suite's tasks (`--task`).
+
+use anyhow::Context;
+use burn::prelude::Device;
+use sgrv2::model::SgrV2Config;
+use sgrv2::sim::{Task, all_tasks, task_by_name};
+
+/// The preset `name` (`xl`, `l`, `b`, `s`, `tiny`); `flag` names the option in the error.
+pub fn preset(flag: &str, name: &str) -> anyhow::Result<SgrV2Config> {
+    SgrV2Config::by_name(name)
+        .with_context(|| format!("{flag} {name}: not one of xl, l, b, s, tiny"))
+}
+
+/// The suite task `name`; the error lists the tasks.
+pub fn task(name: &str) -> anyhow::Result<&'static dyn Task> {
+    task_by_name(name).with_context(|| {
+        let names: Vec<&str> = all_tasks().iter().map(|t| t.name()).collect();
+        format!("--task {name}: unknown; the tasks are {}", names.join(", "))
+    })
+}
+
+/// `--backend NAME`.
+#[derive(clap::Args, Clone, Debug)]
+pub struct BackendArg {
+    /// The burn backend: `flex` (pure-Rust CPU, always built), or `ndarray`, `cpu`, `tch`, `wgpu`
+    /// when the binary is built with the matching `backend-*` / `wgpu` feature.
+    #[arg(long = "backend", default_value = "flex")]
+    pub name: String,
+}
+
+impl BackendArg {
+    /// The device of the backend, if this binary was built with it.
+    pub fn device(&self) -> anyhow::Result<Device> {
+        match self.name.as_str() {
+            "flex" => Ok(Device::flex()),
+            // NOTE: burn 0.22 deprecates ndarray in favour of flex; it stays here only to be measured.
+            #[cfg(feature = "backend-ndarray")]
+            #[allow(deprecated)]
+            "ndarray" => Ok(Device::ndarray()),
+            #[cfg(feature = "backend-cpu")]
+            "cpu" => Ok(Device::cpu()),
+            // NOTE: burn 0.22 deprecates tch too; measured here against flex for training and inference.
+            #[cfg(feature = "backend-tch")]
+            #[allow(deprecated)]
+            "tch" => Ok(Device::libtorch()),
+            #[cfg(feature = "wgpu")]
+            "wgpu" => Ok(Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)),
+            other => anyhow::bail!(
+                "--backend {other}: not built into this binary (build with --features backend-{other}, or wgpu)"
+            ),
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! The evaluation `sgrv2 eval` prints and `sgrv2 ship` records: policy folders on a suite task —
+//! closed-loop success over fresh seeds (disjoint from the training seeds) and offline errors on
+//! held-out demonstrations — with the success's mean and spread over the policies.
+
+use super::closed_loop::{ClosedLoopReport, closed_loop};
+use super::offline::{OfflineReport, offline};
+use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
+use crate::model::ModelError;
+use crate::policy::{Policy, PolicyError};
+use crate::sim::{DemoError, demonstrate, task_by_name};
+use burn::prelude::Device;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// What to evaluate on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalSettings {
+    /// The suite task.
+    pub task: String,
+    /// Closed-loop episodes.
+    pub episodes: u64,
+    /// Seed of the first closed-loop episode.
+    pub seed: u64,
+    /// Held-out demonstrations for the offline errors (seeds from [`HELDOUT_SEED_OFFSET`]).
+    pub heldout: u64,
+}
+
+impl EvalSettings {
+    /// `episodes` closed-loop episodes of `task` from [`EVAL_SEED_OFFSET`], 5 held-out demonstrations.
+    pub fn new(task: &str, episodes: u64) -> Self {
+        Self { task: task.into(), episodes, seed: EVAL_SEED_OFFSET, heldout: 5 }
+    }
+}
+
+/// Why an evaluation could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// Not a suite task.
+    #[error("task `{0}`: unknown (see sgrv2 generate --list)")]
+    UnknownTask(String),
+    /// Nothing to run.
+    #[error("{0}")]
+    Empty(&'static str),
+    /// A held-out demonstration failed.
+    #[error(transparent)]
+    Demo(#[from] DemoError),
+    /// A policy folder did not load.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A prediction failed.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+}
+
+/// One policy's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PolicyReport {
+    /// The policy folder.
+    pub model: String,
+    /// Closed loop.
+    pub closed_loop: ClosedLoopReport,
+    /// Offline.
+    pub offline: OfflineReport,
+}
+
+/// The whole evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// The task.
+    pub task: String,
+    /// Mean closed-loop success over the policies.
+    pub success_rate: f64,
+    /// Its spread: the standard deviation over checkpoints, or for one policy the binomial standard
+    /// error `sqrt(p (1 - p) / n)`.
+    pub success_spread: f64,
+    /// Every policy evaluated.
+    pub policies: Vec<PolicyReport>,
+}
+
+/// How far an evaluation is: `policy` of `policies`, `episode` of `episodes` done.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvalProgress<'a> {
+    /// The policy folder being evaluated.
+    pub model: &'a std::path::Path,
+    /// Closed-loop episodes done for it.
+    pub episode: usize,
+    /// Closed-loop episodes per policy.
+    pub episodes: usize,
+}
+
+/// Evaluates the policy folders `models` with `settings` on `device`, reporting `progress`.
+pub fn evaluate(
+    models: &[PathBuf],
+    settings: &EvalSettings,
+    device: &Device,
+    mut progress: impl FnMut(EvalProgress<'_>),
+) -> Result<EvalReport, EvalError> {
+    let task = task_by_name(&settings.task)
+        .ok_or_else(|| EvalError::UnknownTask(settings.task.clone()))?;
+    if settings.episodes == 0 {
+        return Err(EvalError::Empty("--episodes 0: evaluate at least one closed-loop episode"));
+    }
+    if models.is_empty() {
+        return Err(EvalError::Empty("no policy to evaluate"));
+    }
+    let heldout: Vec<_> = (0..settings.heldout)
+        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
+        .collect::<Result<_, _>>()?;
+    let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
+    let mut policies = Vec::new();
+    for dir in models {
+        let policy = Policy::load_dir(dir, device)?;
+        let closed = closed_loop(&policy, task, &seeds, |done, total| {
+            progress(EvalProgress { model: dir, episode: done, episodes: total })
+        })?;
+        let offline = offline(&policy, &heldout)?;
+        policies.push(PolicyReport {
+            model: dir.display().to_string(),
+            closed_loop: closed,
+            offline,
+        });
+    }
+    let rates: Vec<f64> = policies.iter().map(|p| p.closed_loop.success_rate).collect();
+    let mean = rates.iter().sum::<f64>() / rates.len().max(1) as f64;
+    let spread = if rates.len() > 1 {
+        (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (rates.len() - 1) as f64).sqrt()
+    } else {
+        (mean * (1.0 - mean) / seeds.len().max(1) as f64).sqrt()
+    };
+    Ok(EvalReport {
+        task: task.name().into(),
+        success_rate: mean,
+        success_spread: spread,
+        policies,
+    })
+}

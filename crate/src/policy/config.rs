@@ -1,0 +1,70 @@
+//! What a model folder's `config.json` holds: the network and the preprocessing it was trained with
+//! (the workspace bounds and the down-sampling), checked field by field.
+
+use crate::data::PointSampling;
+use crate::geometry::SceneBounds;
+use crate::model::{ModelError, SgrV2Config};
+use serde::{Deserialize, Serialize};
+
+/// What a model folder's `config.json` holds: the network and the preprocessing it was trained with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyConfig {
+    /// The network.
+    pub network: SgrV2Config,
+    /// The workspace the points are cropped to and normalized by.
+    #[serde(default)]
+    pub bounds: SceneBounds,
+    /// How the cropped cloud is down-sampled.
+    #[serde(default)]
+    pub sampling: PointSampling,
+}
+
+impl PolicyConfig {
+    /// Checks the network configuration, the sampling sizes and the bounds.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        self.network.validate()?;
+        let bad = |field: &str, value: String, reason: &str| {
+            Err(ModelError::Config { field: field.into(), value, reason: reason.into() })
+        };
+        if self.sampling.points != self.network.num_points {
+            return bad(
+                "sampling.points",
+                self.sampling.points.to_string(),
+                &format!("must equal network.num_points = {}", self.network.num_points),
+            );
+        }
+        if self.sampling.fps_points < self.sampling.points {
+            return bad(
+                "sampling.fps_points",
+                self.sampling.fps_points.to_string(),
+                "below sampling.points",
+            );
+        }
+        let b = &self.bounds;
+        if (0..3).any(|i| !(b.min[i].is_finite() && b.max[i].is_finite() && b.max[i] > b.min[i])) {
+            return bad(
+                "bounds",
+                format!("{:?} .. {:?}", b.min, b.max),
+                "every axis needs finite min < max",
+            );
+        }
+        if self.network.semantic_channels.is_some() {
+            // NOTE: the semantic encoder (2-D trunk + back-projection) is not built yet, so a policy
+            // cannot produce the semantic features such a network needs.
+            return bad(
+                "network.semantic_channels",
+                format!("{:?}", self.network.semantic_channels),
+                "the policy has no semantic encoder yet; use a network without the semantic branch",
+            );
+        }
+        Ok(())
+    }
+
+    /// A policy of `network` with the authors' bounds and sampling (`network.num_points` points).
+    pub fn new(network: SgrV2Config) -> Self {
+        // The authors keep 4800 by FPS for 4096 points; other sizes keep the same ratio.
+        let points = network.num_points;
+        let sampling = PointSampling { points, fps_points: points * 4800 / 4096, seed: Some(0) };
+        Self { network, bounds: SceneBounds::RLBENCH, sampling }
+    }
+}

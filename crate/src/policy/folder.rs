@@ -1,0 +1,59 @@
+//! The model folder: `config.json` (a [`PolicyConfig`]) and `model.safetensors` (the weights under the
+//! authors' state-dict names), read from bytes (the page fetches them) or from a directory.
+
+use super::config::PolicyConfig;
+use super::predict::Policy;
+use crate::model::ModelError;
+use crate::model::weights::load_weights;
+use burn::prelude::*;
+
+impl Policy {
+    /// A policy from a model folder's `config.json` text and `model.safetensors` bytes; `origin`
+    /// names the folder in errors.
+    pub fn from_bytes(
+        config_json: &str,
+        weights: Vec<u8>,
+        origin: &str,
+        device: &Device,
+    ) -> Result<Self, ModelError> {
+        let config_file = format!("{origin}/config.json");
+        let config: PolicyConfig = serde_json::from_str(config_json).map_err(|e| {
+            ModelError::Weights { file: config_file.clone(), reason: e.to_string() }
+        })?;
+        let mut policy = Self::new(config, device)
+            .map_err(|e| ModelError::Weights { file: config_file, reason: e.to_string() })?;
+        let weights_file = format!("{origin}/model.safetensors");
+        policy.load_report = Some(load_weights(&mut policy.model, weights, &weights_file)?);
+        Ok(policy)
+    }
+
+    /// A policy from a model folder (`config.json` + `model.safetensors`).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn load_dir(dir: &std::path::Path, device: &Device) -> Result<Self, ModelError> {
+        let read = |name: &str| {
+            let path = dir.join(name);
+            std::fs::read(&path).map_err(|e| ModelError::Weights {
+                file: path.display().to_string(),
+                reason: e.to_string(),
+            })
+        };
+        let config = String::from_utf8_lossy(&read("config.json")?).into_owned();
+        Self::from_bytes(&config, read("model.safetensors")?, &dir.display().to_string(), device)
+    }
+
+    /// Writes the model folder: `config.json` and `model.safetensors`.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn save_dir(&self, dir: &std::path::Path) -> Result<(), ModelError> {
+        let io = |path: &std::path::Path, e: std::io::Error| ModelError::Weights {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        let path = dir.join("config.json");
+        let config = serde_json::to_string_pretty(&self.config).map_err(|e| {
+            ModelError::Weights { file: path.display().to_string(), reason: e.to_string() }
+        })?;
+        std::fs::write(&path, config).map_err(|e| io(&path, e))?;
+        crate::model::weights::save_weights_file(&self.model, &dir.join("model.safetensors"))
+    }
+}

@@ -1,0 +1,23 @@
+//! The policy around the network (preprocess -> network -> action): an [`Observation`] (or a scan's
+//! world-frame cloud) in, the next [`KeyframeAction`] out, with the per-point data behind it for the
+//! viewer and the time of every stage.
+//!
+//! - [`config`]: what a model folder's `config.json` holds (network, bounds, sampling).
+//! - [`preprocess`]: the one crop -> sample -> normalize, which training calls too.
+//! - [`prediction`]: the prediction, its stage timings, and why one fails.
+//! - [`predict`]: the [`Policy`] and its one prediction core, read back synchronously or not.
+//! - [`folder`]: the model folder (`config.json` + `model.safetensors`), from bytes or a directory.
+//!
+//! [`Observation`]: crate::data::Observation
+//! [`KeyframeAction`]: crate::data::KeyframeAction
+
+pub mod config;
+pub mod folder;
+pub mod predict;
+pub mod prediction;
+pub mod preprocess;
+
+pub use config::PolicyConfig;
+pub use predict::{Policy, read_sync};
+pub use prediction::{PolicyError, Prediction, StageTimings};
+pub use preprocess::{NetworkPoints, Perturb, PointSource, preprocess};

@@ -1,0 +1,140 @@
+//! The one preprocessing step between an observation and the network, for inference and training
+//! alike: crop the points to the workspace bounds (after training's perturbation, when there is one),
+//! down-sample them (FPS, then a seeded random subset, as the authors do), and normalize positions to
+//! the bounds' `[-1, 1]` cube and colours to `[-1, 1]`.
+
+use crate::data::{DataError, Observation, PointCloud, PointSampling, SourcePoint};
+use crate::geometry::SceneBounds;
+
+/// Where the points come from.
+#[derive(Clone, Copy, Debug)]
+pub enum PointSource<'a> {
+    /// Every camera of an observation, unprojected in f64.
+    Observation(&'a Observation),
+    /// A world-frame cloud (a scan: PLY, PCD, or fused RGB-D); `source` names it in errors.
+    Cloud {
+        /// The points.
+        cloud: &'a PointCloud,
+        /// The file or drop it came from.
+        source: &'a str,
+    },
+}
+
+/// What training changes on the way in; the default changes nothing (inference).
+#[derive(Clone, Copy, Default)]
+pub struct Perturb<'a> {
+    /// Moves every point before the crop (the SE(3) perturbation about the keyframe).
+    pub move_point: Option<&'a dyn Fn([f64; 3]) -> [f64; 3]>,
+    /// Sets every colour to 0 (the authors' colour drop).
+    pub drop_colour: bool,
+}
+
+/// The network's points: the sampled cloud (world metres, after any perturbation) and its
+/// normalized arrays.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NetworkPoints {
+    /// The sampled points, in the world frame (the viewer draws these).
+    pub cloud: PointCloud,
+    /// `[N, 3]` positions normalized to the bounds.
+    pub xyz: Vec<f32>,
+    /// `[N, 3]` colours in `[-1, 1]` (0 when dropped).
+    pub rgb: Vec<f32>,
+}
+
+/// Crops `source` to `bounds` (after `perturb` moves the points), samples `sampling.points` of them
+/// and normalizes them; the error names the source when no point is inside.
+///
+/// # Shapes
+/// `source: [M points]` -> `xyz, rgb: [sampling.points * 3]`, `cloud: [sampling.points]`.
+pub fn preprocess(
+    source: PointSource<'_>,
+    bounds: &SceneBounds,
+    sampling: &PointSampling,
+    perturb: Perturb<'_>,
+) -> Result<NetworkPoints, DataError> {
+    let moved = |mut p: SourcePoint| {
+        if let Some(move_point) = perturb.move_point {
+            p.xyz = move_point(p.xyz);
+        }
+        p
+    };
+    let cropped = match source {
+        PointSource::Observation(obs) => {
+            let all: Vec<usize> = (0..obs.cameras.len()).collect();
+            PointCloud::crop(obs.source_points(&all).map(moved), bounds).non_empty(
+                &obs.label,
+                bounds,
+                obs.pixel_count(),
+            )?
+        }
+        PointSource::Cloud { cloud, source } => PointCloud::crop(
+            cloud.source_points().map(moved),
+            bounds,
+        )
+        .non_empty(source, bounds, cloud.len())?,
+    };
+    let cloud = cropped.select(&sampling.sample(&cropped.xyz));
+    let xyz = cloud.xyz.iter().flat_map(|p| bounds.normalize(p.map(f64::from))).collect();
+    let rgb = cloud
+        .rgb
+        .iter()
+        .flatten()
+        .map(|&c| if perturb.drop_colour { 0.0 } else { f32::from(c) / 255.0 * 2.0 - 1.0 })
+        .collect();
+    Ok(NetworkPoints { cloud, xyz, rgb })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` points on a line through the RLBench workspace, coloured by their index.
+    fn line_cloud(n: usize) -> PointCloud {
+        let b = SceneBounds::RLBENCH;
+        let mut cloud = PointCloud::default();
+        for i in 0..n {
+            let t = (i as f64 + 0.5) / n as f64;
+            cloud.xyz.push(std::array::from_fn(|a| (b.min[a] + t * (b.max[a] - b.min[a])) as f32));
+            cloud.rgb.push([i as u8, 255, 0]);
+            cloud.pixel.push((0, i as u32));
+        }
+        cloud
+    }
+
+    #[test]
+    fn crops_samples_and_normalizes() {
+        let cloud = line_cloud(100);
+        let source = PointSource::Cloud { cloud: &cloud, source: "line.ply" };
+        let sampling = PointSampling::deterministic(16);
+        let points =
+            preprocess(source, &SceneBounds::RLBENCH, &sampling, Perturb::default()).unwrap();
+        assert_eq!(points.cloud.len(), 16);
+        assert_eq!((points.xyz.len(), points.rgb.len()), (48, 48));
+        assert!(points.xyz.iter().all(|x| (-1.0..=1.0).contains(x)), "{:?}", points.xyz);
+        assert!(points.rgb.chunks(3).all(|c| c[1] == 1.0 && c[2] == -1.0));
+        let back = SceneBounds::RLBENCH.normalize(points.cloud.xyz[0].map(f64::from));
+        assert_eq!(&points.xyz[..3], &back);
+    }
+
+    #[test]
+    fn training_moves_points_before_the_crop_and_drops_colour() {
+        let cloud = line_cloud(100);
+        let source = PointSource::Cloud { cloud: &cloud, source: "line.ply" };
+        let sampling = PointSampling::deterministic(8);
+        let bounds = SceneBounds::RLBENCH;
+        // Half the line moved out of the workspace: only the other half is sampled.
+        let half_out = |p: [f64; 3]| if p[0] > bounds.centre()[0] { [9.0, p[1], p[2]] } else { p };
+        let perturb = Perturb { move_point: Some(&half_out), drop_colour: true };
+        let points = preprocess(source, &bounds, &sampling, perturb).unwrap();
+        assert!(points.cloud.xyz.iter().all(|p| f64::from(p[0]) <= bounds.centre()[0]));
+        assert!(points.rgb.iter().all(|&c| c == 0.0));
+        // Everything moved out: the error names the source and the count.
+        let away = |p: [f64; 3]| [p[0] + 10.0, p[1], p[2]];
+        let perturb = Perturb { move_point: Some(&away), drop_colour: false };
+        let err = preprocess(source, &bounds, &sampling, perturb).unwrap_err().to_string();
+        assert!(
+            err.starts_with("line.ply: no points inside") && err.contains("of 100 points"),
+            "{err}"
+        );
+    }
+}

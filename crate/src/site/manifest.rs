@@ -1,0 +1,47 @@
+//! `manifest.json`: what the page loads first. Field names are camelCase, as everything that
+//! crosses to JavaScript.
+
+use crate::geometry::SceneBounds;
+use serde::{Deserialize, Serialize};
+
+/// One task of the site: its model and its sample episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SiteTask {
+    /// The suite task's name.
+    pub task: String,
+    /// What the task is.
+    pub description: String,
+    /// The language instruction RLBench would give.
+    pub instruction: String,
+    /// The network preset's name.
+    pub network: String,
+    /// The model folder, relative to the site's data folder (ends with `/`).
+    pub model: String,
+    /// Size of its `model.safetensors` (the page's download progress).
+    pub model_bytes: u64,
+    /// The sample episode's zip, relative to the data folder.
+    pub episode: String,
+    /// Size of that zip.
+    pub episode_bytes: u64,
+    /// The sample episode's seed.
+    pub episode_seed: u64,
+    /// The shipped model's closed-loop success (its `eval.json`), when it was evaluated.
+    pub shipped_success: Option<f64>,
+}
+
+/// The whole manifest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SiteManifest {
+    /// The task the page opens with.
+    pub default_task: String,
+    /// The workspace every model was trained in.
+    pub bounds: SceneBounds,
+    /// The first seed of closed-loop evaluation episodes ([`crate::eval::EVAL_SEED_OFFSET`]).
+    pub eval_seed_offset: u64,
+    /// The first seed of held-out demonstrations ([`crate::eval::HELDOUT_SEED_OFFSET`]).
+    pub heldout_seed_offset: u64,
+    /// Every task with a shipped model.
+    pub tasks: Vec<SiteTask>,
+}

@@ -1,0 +1,103 @@
+//! Everything a training run is ([`TrainConfig`]): the policy, the optimizer's schedule, checkpoints,
+//! the seed, and the authors' recipe as the default, checked field by field.
+
+use super::augment::Augmentation;
+use super::error::TrainError;
+use crate::policy::PolicyConfig;
+use serde::{Deserialize, Serialize};
+
+/// Everything a training run is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// The policy (network, bounds, sampling).
+    pub policy: PolicyConfig,
+    /// Optimizer steps.
+    pub steps: usize,
+    /// Examples per step.
+    pub batch: usize,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// AdamW weight decay.
+    pub weight_decay: f64,
+    /// Linear warm-up steps.
+    pub warmup: usize,
+    /// Steps between checkpoints.
+    pub checkpoint_every: usize,
+    /// Seed of the weights and of the data order.
+    pub seed: u64,
+    /// Dense supervision.
+    pub dense: bool,
+    /// Demo augmentation (every 10th frame a start).
+    pub demo_augmentation: bool,
+    /// SE(3) perturbation and colour drop.
+    pub augmentation: Augmentation,
+}
+
+impl TrainConfig {
+    /// The authors' recipe for `policy`: 20,000 steps of batch 16, lr 0.003, weight decay 1e-6, 200
+    /// warm-up steps, a checkpoint every 800, dense supervision, demo augmentation, the SE(3)
+    /// perturbation and colour drop.
+    pub fn authors(policy: PolicyConfig) -> Self {
+        Self {
+            policy,
+            steps: 20_000,
+            batch: 16,
+            lr: 0.003,
+            weight_decay: 1e-6,
+            warmup: 200,
+            checkpoint_every: 800,
+            seed: 0,
+            dense: true,
+            demo_augmentation: true,
+            augmentation: Augmentation::default(),
+        }
+    }
+
+    /// Refuses settings that cannot train, naming the field and value.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |field, value: String, reason| Err(TrainError::Config { field, value, reason });
+        let a = &self.augmentation;
+        if self.steps == 0 {
+            return bad("steps", "0".into(), "must be at least 1");
+        }
+        if self.batch == 0 {
+            return bad("batch", "0".into(), "must be at least 1");
+        }
+        if self.checkpoint_every == 0 {
+            return bad("checkpoint_every", "0".into(), "must be at least 1");
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad("lr", self.lr.to_string(), "must be a positive number");
+        }
+        if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
+            return bad("weight_decay", self.weight_decay.to_string(), "must be >= 0");
+        }
+        if !(0.0..=1.0).contains(&a.colour_drop) {
+            return bad("augmentation.colour_drop", a.colour_drop.to_string(), "must be in [0, 1]");
+        }
+        if !(a.translation.is_finite() && a.translation >= 0.0) {
+            return bad("augmentation.translation", a.translation.to_string(), "must be >= 0");
+        }
+        if !(a.yaw_degrees.is_finite() && a.yaw_degrees >= 0.0) {
+            return bad("augmentation.yaw_degrees", a.yaw_degrees.to_string(), "must be >= 0");
+        }
+        if !(a.yaw_step_degrees.is_finite() && a.yaw_step_degrees > 0.0) {
+            return bad(
+                "augmentation.yaw_step_degrees",
+                a.yaw_step_degrees.to_string(),
+                "must be > 0",
+            );
+        }
+        Ok(())
+    }
+
+    /// The learning rate at `step`: linear warm-up to `lr`, then a cosine down to 0.
+    pub fn learning_rate(&self, step: usize) -> f64 {
+        if step < self.warmup {
+            return self.lr * (step + 1) as f64 / self.warmup as f64;
+        }
+        let span = (self.steps.saturating_sub(self.warmup)).max(1) as f64;
+        let progress = ((step - self.warmup) as f64 / span).min(1.0);
+        self.lr * 0.5 * (1.0 + (std::f64::consts::PI * progress).cos())
+    }
+}

@@ -1,0 +1,186 @@
+// The task / episode / timeline controller: what the view shows — a task's sample episode, a dropped
+// episode or a dropped scan — with its keyframe timeline and the prediction of each entry (cached per
+// backend, model and episode); switching the task or the backend; the benchmark. Only the latest
+// request draws: a slow reply to an earlier click never overwrites a later one.
+import { $ } from './dom.js';
+import { withBytes } from './drop.js';
+import { showPrediction } from './prediction.js';
+
+export class Episodes {
+  constructor(page) {
+    this.page = page;
+    this.episodeId = null;
+    this.entries = [];
+    this.index = 0;
+    this.scanShown = false;
+    this.cache = new Map();
+    this.latest = 0;
+  }
+
+  // A token for a request that will draw; any later token supersedes it.
+  supersede() {
+    this.latest += 1;
+    return this.latest;
+  }
+
+  drawIfLatest(token, record) {
+    if (token === this.latest) showPrediction(this.page, record);
+  }
+
+  // A new engine: nothing cached stays valid.
+  forget() {
+    this.cache.clear();
+  }
+
+  cacheKey(index) {
+    const { api } = this.page;
+    return `${api.backend}|${api.task}|${this.episodeId}|${index}`;
+  }
+
+  async predictEntry(index) {
+    const key = this.cacheKey(index);
+    if (!this.cache.has(key)) {
+      this.cache.set(key, await this.page.engine.predictKeyframe(this.page.api.task, this.episodeId, index));
+    }
+    return this.cache.get(key);
+  }
+
+  renderTimeline() {
+    $('timeline').replaceChildren(...this.entries.map((frame, i) => {
+      const button = document.createElement('button');
+      button.type = 'button';
+      button.dataset.index = i;
+      button.className = i === this.index ? 'current' : '';
+      button.textContent = `K${i + 1}`;
+      button.title = `input frame ${frame}`;
+      const error = this.cache.get(this.cacheKey(i))?.error;
+      if (error) {
+        button.append(Object.assign(document.createElement('small'), {
+          textContent: `${(error.positionM * 100).toFixed(1)} cm`,
+          className: error.gripperRight && error.collisionRight ? '' : 'wrong',
+        }));
+      }
+      button.addEventListener('click', () => this.selectKeyframe(i).catch(() => {}));
+      return button;
+    }));
+  }
+
+  // An `EpisodeInfo` reply becomes what the timeline shows.
+  showEpisode(info, label) {
+    this.episodeId = info.id;
+    this.entries = info.inputFrames;
+    this.index = 0;
+    this.scanShown = false;
+    $('fit-toggle').hidden = true;
+    $('task-info').textContent = `${label}: ${info.frames} frames, keyframes at ${info.keyframes.join(', ')}` +
+      (info.warnings.length ? ` (warnings: ${info.warnings.join('; ')})` : '');
+    this.renderTimeline();
+  }
+
+  // A `ScanInfo` reply: no timeline, the fit shown and undoable.
+  showScan(scan) {
+    this.episodeId = null;
+    this.entries = [];
+    this.scanShown = true;
+    this.renderTimeline();
+    $('task-info').textContent = `${scan.summary}; ${scan.pointsInBounds} of ${scan.points} points inside the workspace`;
+    const offset = scan.fitOffset;
+    $('fit-toggle').hidden = !offset;
+    $('fit').checked = true;
+    this.page.view.fitApplied = true;
+    if (offset) $('fit-label').textContent = `fitted into the workspace (moved by ${offset.map((v) => v.toFixed(3)).join(', ')} m)`;
+  }
+
+  selectKeyframe(index) {
+    return this.page.status.action(async () => {
+      if (index < 0 || index >= this.entries.length) {
+        throw new Error(`keyframe ${index + 1}: this episode has ${this.entries.length}`);
+      }
+      this.index = index;
+      const token = this.supersede();
+      this.renderTimeline();
+      this.drawIfLatest(token, await this.predictEntry(index));
+      return this.page.api.lastPrediction;
+    });
+  }
+
+  // Shows `task`'s sample episode with its model.
+  selectTask(task) {
+    const { api, tasks } = this.page;
+    return this.page.status.action(async () => {
+      const token = this.supersede();
+      let info;
+      try {
+        info = await tasks.ensure(task);
+      } catch (error) {
+        $('task-select').value = api.task ?? '';
+        throw error;
+      }
+      api.task = task;
+      $('task-select').value = task;
+      this.showEpisode(info, `sample episode (seed ${tasks.entry(task).episodeSeed})`);
+      this.drawIfLatest(token, await this.predictEntry(0));
+      return api.lastPrediction;
+    });
+  }
+
+  // backend: 'auto' | 'webgpu' | 'cpu'; what is shown is predicted again on it.
+  switchBackend(backend) {
+    const { api, engine, status } = this.page;
+    return status.action(async () => {
+      const token = this.supersede();
+      let info;
+      try {
+        info = await (backend === 'auto' ? engine.initBackend(backend) : engine.setBackend(backend));
+      } finally {
+        $('backend-select').value = api.backend;
+      }
+      status.showBackend(info);
+      if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
+      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.task));
+      this.renderTimeline();
+      return info;
+    });
+  }
+
+  // What a drop does: `File`s or `{path, bytes}`; an episode shows with its own task's model when
+  // the site has one, else the selected model.
+  showFiles(files) {
+    const { api, engine, manifest, tasks } = this.page;
+    return this.page.status.action(async () => {
+      const list = await withBytes(files);
+      if (list.length === 0) throw new Error('no files were given');
+      const token = this.supersede();
+      const result = await engine.importFiles(list, manifest.bounds);
+      if (result.type === 'episodes') {
+        const info = result.episodes[0];
+        if (info.task && info.task !== api.task && tasks.has(info.task)) {
+          await tasks.ensure(info.task);
+          api.task = info.task;
+          $('task-select').value = info.task;
+        }
+        const more = result.episodes.length > 1 ? ` (first of ${result.episodes.length})` : '';
+        this.showEpisode(info, `dropped episode ${info.name}${more}, model ${api.task}`);
+        this.drawIfLatest(token, await this.predictEntry(0));
+      } else {
+        this.showScan(result.scan);
+        this.drawIfLatest(token, await engine.predictScan(api.task));
+      }
+      return api.lastPrediction;
+    });
+  }
+
+  // Network milliseconds of `runs` fresh predictions of the current keyframe (no cache).
+  benchmark(runs = 5) {
+    const { api, engine } = this.page;
+    return this.page.status.action(async () => {
+      if (!this.episodeId) throw new Error('benchmark: select an episode first');
+      const times = [];
+      for (let k = 0; k < runs; k++) {
+        const record = await engine.predictKeyframe(api.task, this.episodeId, this.index);
+        times.push(Math.round(record.timings.networkMs * 10) / 10);
+      }
+      return times;
+    });
+  }
+}
