@@ -75,6 +75,10 @@ pub struct Args {
     /// Without demo augmentation (only frame 0 starts).
     #[arg(long)]
     no_demo_augmentation: bool,
+    /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
+    /// perturbation and turns nothing).
+    #[arg(long)]
+    perturb_yaw: Option<f64>,
     /// The run folder.
     #[arg(long)]
     out: PathBuf,
@@ -108,6 +112,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         seed: 0,
         no_augmentation: false,
         no_demo_augmentation: false,
+        perturb_yaw: None,
         out,
         resume,
         backend,
@@ -148,12 +153,17 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if args.no_augmentation {
         config.augmentation = Augmentation::none();
     }
+    if let Some(yaw) = args.perturb_yaw {
+        config.augmentation.yaw_degrees = yaw;
+    }
     config.steps = args.steps.unwrap_or(config.steps);
     config.batch = args.batch.unwrap_or(config.batch);
     config.lr = args.lr.unwrap_or(config.lr);
     config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
     config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
     config.policy.validate()?;
+    // Refused here, before the run folder is made, as the library would refuse it.
+    config.validate()?;
     Ok(config)
 }
 
