@@ -52,12 +52,14 @@ pub struct ClosedLoopEpisode {
     env: Env,
     seed: u64,
     outcome: Option<EpisodeOutcome>,
+    /// The observation of the current state, once rendered (the next step predicts from it).
+    observation: Option<Observation>,
 }
 
 impl ClosedLoopEpisode {
     /// The episode of `task` at `seed`, before its first step.
     pub fn new(task: &'static dyn Task, seed: u64) -> Self {
-        Self { env: Env::new(task, seed), seed, outcome: None }
+        Self { env: Env::new(task, seed), seed, outcome: None, observation: None }
     }
 
     /// The seed.
@@ -70,6 +72,12 @@ impl ClosedLoopEpisode {
         &self.env
     }
 
+    /// What the cameras and the robot's sensors see now. Rendered once per state: a driver that
+    /// shows it (the page, after every step) and the next step share the one rendering.
+    pub fn observation(&mut self) -> &Observation {
+        self.observation.get_or_insert_with(|| self.env.observe())
+    }
+
     /// How the episode ended, once it has.
     pub fn outcome(&self) -> Option<&EpisodeOutcome> {
         self.outcome.as_ref()
@@ -78,7 +86,7 @@ impl ClosedLoopEpisode {
     /// One step: observe, predict with `policy` (asynchronous reads), execute. After the episode
     /// has ended, the environment repeats its last result.
     pub async fn step(&mut self, policy: &Policy) -> Result<ClosedLoopStep, PolicyError> {
-        let observation = self.env.observe();
+        let observation = self.observation.take().unwrap_or_else(|| self.env.observe());
         let step = self.env.steps();
         let prediction = policy.predict_async(&observation, step).await?;
         let result = self.env.step(&prediction.action);

@@ -13,12 +13,9 @@ use wasm_bindgen::prelude::*;
 /// Starts a closed-loop run of `task` at `seed`, replacing any run.
 pub fn sim_reset(task: &str, seed: u64) -> Result<SimStartRecord, JsError> {
     let found = suite_task(task)?;
-    let episode = ClosedLoopEpisode::new(found, seed);
-    let reply = SimStartRecord {
-        task: found.name(),
-        seed,
-        cameras: camera_images(&episode.env().observe()),
-    };
+    let mut episode = ClosedLoopEpisode::new(found, seed);
+    let reply =
+        SimStartRecord { task: found.name(), seed, cameras: camera_images(episode.observation()) };
     with_state(|s| {
         s.sim = Some(episode);
         s.sim_resets += 1;
@@ -38,7 +35,7 @@ pub async fn sim_step(model: &str) -> Result<SimStepRecord, JsError> {
     let stepped = episode.step(&policy).await;
     let task = episode.env().task().name();
     let seed = episode.seed();
-    let cameras = camera_images(&episode.env().observe());
+    let cameras = camera_images(episode.observation());
     let replaced = with_state(|s| {
         let replaced = s.sim_resets != resets;
         if !replaced {
