@@ -252,3 +252,31 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
     assert!(String::from_utf8(out.stderr).unwrap().contains("--default-task fly"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    use std::io::Read;
+    // `sgrv2 predict ... --json | head -c 1`: the reader takes one byte of the ~200 KB and goes
+    // away, so the write after the pipe's 64 KB buffer fails.
+    let model = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sgrv2"))
+        .args([
+            "predict",
+            "--model",
+            model.to_str().unwrap(),
+            episode(0).to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 1];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "status {:?}: {stderr}", out.status);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

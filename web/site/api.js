@@ -19,16 +19,26 @@ export function createApi() {
   return api;
 }
 
+// Refuses a `kind` (`colour mode`) that is not one of the values of the `<select id>`, listing them.
+function known(kind, id, value) {
+  const names = [...$(id).options].map((option) => option.value);
+  if (!names.includes(value)) throw new Error(`${kind} ${JSON.stringify(value)}: unknown; the ${kind}s are ${names.join(', ')}`);
+}
+
 export function bindApi({ api, episodes, evaluator, view }) {
   Object.assign(api, {
     predictFiles: (files) => episodes.showFiles(files),
     selectTask: (task) => episodes.selectTask(task),
     selectKeyframe: (index) => episodes.selectKeyframe(index),
-    setColorMode: (mode) => {
+    setColorMode: async (mode) => {
+      known('colour mode', 'color-mode', mode);
       $('color-mode').value = mode;
       view.setColorMode(mode);
     },
-    setBackend: (backend) => episodes.switchBackend(backend),
+    setBackend: async (backend) => {
+      known('backend', 'backend-select', backend);
+      return episodes.switchBackend(backend);
+    },
     evaluate: (options) => evaluator.run(options),
     benchmark: (runs) => episodes.benchmark(runs),
   });

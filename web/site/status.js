@@ -31,6 +31,7 @@ export class Status {
   }
 
   clearError() {
+    this.api.lastError = null;
     $('error').hidden = true;
   }
 

@@ -187,6 +187,18 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     await page.evaluate((bytes) => window.sgrv2.predictFiles([{ path: 'again.ply', bytes: new Uint8Array(bytes) }]), [...ply]);
     assert.ok((await page.evaluate(() => window.sgrv2.lastPrediction.source)).includes('again.ply'));
     assert.ok(await page.locator('#error').isHidden(), 'the error is cleared');
+    assert.equal(await page.evaluate(() => window.sgrv2.lastError), null, 'lastError is cleared');
+
+    // Unknown names are refused with the valid ones listed; nothing changes.
+    const refusal = (call) => page.evaluate((c) => window.sgrv2[c.name](c.arg).then(() => 'accepted', (e) => e.message), call);
+    const shownMode = await page.locator('#color-mode').inputValue();
+    const mode = await refusal({ name: 'setColorMode', arg: 'weights: rotation' });
+    assert.ok(mode.includes('rgb, translation, rotation, gripper, collision'), mode);
+    assert.equal(await page.locator('#color-mode').inputValue(), shownMode, 'the colour selector is kept');
+    const backend = await refusal({ name: 'setBackend', arg: 'gpu' });
+    assert.ok(backend.includes('auto, webgpu, cpu'), backend);
+    const task = await refusal({ name: 'selectTask', arg: 'fold_laundry' });
+    assert.ok(task.includes('reach_target') && task.includes('push_button'), task);
 
     // The closed loop in the page, on the sample task.
     await page.evaluate(() => window.sgrv2.selectTask('push_button'));

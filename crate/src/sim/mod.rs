@@ -17,4 +17,4 @@ pub mod tasks;
 
 pub use demo::{DemoError, Demonstration, demonstrate};
 pub use env::{Env, StepResult};
-pub use tasks::{Task, Waypoint, all_tasks, task_by_name};
+pub use tasks::{ExpertYaw, Task, Waypoint, all_tasks, task_by_name};

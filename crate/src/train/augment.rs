@@ -2,10 +2,12 @@
 //! keyframe — a translation of up to +-0.125 m per axis and a yaw of up to +-45 degrees in 5-degree
 //! steps about the keyframe position — applied to the points and the target together (re-drawn when
 //! the moved target would leave the bounds), and colour drop (all colours of a sample zeroed with
-//! probability 0.4).
+//! probability 0.4). The rotation label answers the yaw as the task's expert would ([`ExpertYaw`]):
+//! the authors turn it with the scene.
 
 use crate::data::KeyframeAction;
 use crate::geometry::{Point, Quaternion, SceneBounds, pose::axis_rotation};
+use crate::sim::ExpertYaw;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -21,18 +23,37 @@ pub struct Augmentation {
     pub yaw_step_degrees: f64,
     /// Probability of dropping a sample's colours.
     pub colour_drop: f64,
+    /// How the rotation label answers the yaw (older configurations: the authors' `turns`).
+    // NOTE: the authors turn the label with the scene. For a cube the expert folds the grasp yaw
+    // into +-45 degrees, so a turned label can leave that range and contradict an unturned scene
+    // that looks the same (docs/studies/rotation.md, section 3); for a sphere nothing in the cloud
+    // shows the turn. The suite's tasks say what their expert does.
+    #[serde(default)]
+    pub label_yaw: ExpertYaw,
 }
 
 impl Default for Augmentation {
     fn default() -> Self {
-        Self { translation: 0.125, yaw_degrees: 45.0, yaw_step_degrees: 5.0, colour_drop: 0.4 }
+        Self {
+            translation: 0.125,
+            yaw_degrees: 45.0,
+            yaw_step_degrees: 5.0,
+            colour_drop: 0.4,
+            label_yaw: ExpertYaw::Turns,
+        }
     }
 }
 
 impl Augmentation {
     /// No augmentation (evaluation, ablations of it).
     pub fn none() -> Self {
-        Self { translation: 0.0, yaw_degrees: 0.0, yaw_step_degrees: 5.0, colour_drop: 0.0 }
+        Self {
+            translation: 0.0,
+            yaw_degrees: 0.0,
+            yaw_step_degrees: 5.0,
+            colour_drop: 0.0,
+            label_yaw: ExpertYaw::Turns,
+        }
     }
 }
 
@@ -102,15 +123,29 @@ impl Perturbation {
         self.apply(p.map(f64::from)).map(|x| x as f32)
     }
 
-    /// Moves the target: its position, and its rotation turned by the yaw (canonical form).
-    pub fn apply_action(&self, a: &KeyframeAction) -> KeyframeAction {
-        let turn: Quaternion = axis_rotation(2, self.yaw);
-        KeyframeAction {
-            position: self.apply(a.position),
-            rotation: turn.compose(&a.rotation).canonical(),
-            ..*a
-        }
+    /// Moves the target: its position, and its rotation as `label_yaw` says (canonical form).
+    pub fn apply_action(&self, a: &KeyframeAction, label_yaw: ExpertYaw) -> KeyframeAction {
+        let turned = axis_rotation(2, self.yaw).compose(&a.rotation);
+        let rotation = match label_yaw {
+            ExpertYaw::Turns => turned,
+            ExpertYaw::Fixed => a.rotation,
+            ExpertYaw::TurnsModulo { period_degrees } => {
+                fold_yaw(&turned, period_degrees.to_radians())
+            }
+        };
+        KeyframeAction { position: self.apply(a.position), rotation: rotation.canonical(), ..*a }
     }
+}
+
+/// `rotation` turned about the vertical by whole `period`s (radians) so that its yaw (the Euler z
+/// angle the rotation bins read) is within half a period of a gripper pointing down at yaw 0
+/// (Euler z = 180 degrees).
+fn fold_yaw(rotation: &Quaternion, period: f64) -> Quaternion {
+    use std::f64::consts::{PI, TAU};
+    let from_down = (rotation.to_euler_xyz()[2] - PI).rem_euclid(TAU);
+    let from_down = if from_down > PI { from_down - TAU } else { from_down };
+    let periods = (from_down / period).round();
+    axis_rotation(2, -periods * period).compose(rotation)
 }
 
 #[cfg(test)]
@@ -131,7 +166,7 @@ mod tests {
     fn points_and_target_move_together() {
         let p = Perturbation { translation: [0.1, -0.05, 0.02], yaw: 0.5, pivot: [0.2, 0.1, 0.9] };
         let a = action();
-        let moved = p.apply_action(&a);
+        let moved = p.apply_action(&a, ExpertYaw::Turns);
         let expected = [0.3, 0.05, 0.92];
         assert!((0..3).all(|i| (moved.position[i] - expected[i]).abs() < 1e-12), "{moved:?}");
         // A point 10 cm from the pivot stays 10 cm from the moved target.
@@ -139,6 +174,45 @@ mod tests {
         let d: f64 = (0..3).map(|i| (q[i] - moved.position[i]).powi(2)).sum::<f64>().sqrt();
         assert!((d - 0.1).abs() < 1e-12);
         assert!(moved.rotation.angle_to(&a.rotation) > 0.49);
+    }
+
+    /// A gripper pointing down at `yaw` degrees (the suite's `top_down`).
+    fn down(yaw: f64) -> Quaternion {
+        Quaternion::from_euler_xyz([
+            std::f64::consts::PI,
+            0.0,
+            std::f64::consts::PI + yaw.to_radians(),
+        ])
+    }
+
+    #[test]
+    fn the_label_answers_the_turn_as_the_expert_would() {
+        let turn = |yaw: f64| Perturbation {
+            translation: [0.0; 3],
+            yaw: yaw.to_radians(),
+            pivot: [0.2, 0.1, 0.9],
+        };
+        let grasp = |yaw| KeyframeAction { rotation: down(yaw), ..action() };
+        let cube = ExpertYaw::TurnsModulo { period_degrees: 90.0 };
+        let cases = [
+            // (grasp yaw, turn, rule, expected label yaw)
+            (40.0, 20.0, ExpertYaw::Turns, 60.0),
+            (40.0, 20.0, cube, -30.0),
+            (-30.0, 0.0, cube, -30.0),
+            (-40.0, -45.0, cube, 5.0),
+            (10.0, 30.0, cube, 40.0),
+            (40.0, 20.0, ExpertYaw::Fixed, 40.0),
+            (-60.0, 45.0, ExpertYaw::TurnsModulo { period_degrees: 180.0 }, -15.0),
+            (80.0, 40.0, ExpertYaw::TurnsModulo { period_degrees: 180.0 }, -60.0),
+        ];
+        for (yaw, by, rule, expected) in cases {
+            let label = turn(by).apply_action(&grasp(yaw), rule).rotation;
+            let error = label.angle_to(&down(expected)).to_degrees();
+            assert!(
+                error < 1e-6,
+                "{yaw} turned {by} under {rule:?}: {error} degrees from {expected}"
+            );
+        }
     }
 
     #[test]

@@ -86,7 +86,7 @@ impl TrainingSet {
         let (e, sample) = &self.samples[i];
         let obs = &self.episodes[*e].frames[sample.frame];
         let perturbation = Perturbation::draw(augmentation, &sample.action, &self.bounds, rng);
-        let action = perturbation.apply_action(&sample.action);
+        let action = perturbation.apply_action(&sample.action, augmentation.label_yaw);
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
         let drop_colour =
             augmentation.colour_drop > 0.0 && rng.random_bool(augmentation.colour_drop);

@@ -40,7 +40,7 @@ pub struct Args {
 }
 
 fn table(r: &EvalReport) {
-    println!(
+    outln!(
         "task {}: closed-loop success {:.1} % +- {:.1} ({} polic{})",
         r.task,
         100.0 * r.success_rate,
@@ -48,21 +48,26 @@ fn table(r: &EvalReport) {
         r.policies.len(),
         if r.policies.len() == 1 { "y" } else { "ies" }
     );
-    println!(
+    outln!(
         "{:<48} {:>9} {:>12} {:>12} {:>9} {:>10}",
-        "model", "success", "position cm", "rotation deg", "gripper", "collision"
+        "model",
+        "success",
+        "position cm",
+        "rotation deg",
+        "gripper",
+        "collision"
     );
     for p in &r.policies {
         let o = &p.offline.overall;
         if o.count == 0 {
-            println!(
+            outln!(
                 "{:<48} {:>8.1}%   (no held-out demonstrations)",
                 p.model,
                 100.0 * p.closed_loop.success_rate
             );
             continue;
         }
-        println!(
+        outln!(
             "{:<48} {:>8.1}% {:>12.2} {:>12.1} {:>8.0}% {:>9.0}%",
             p.model,
             100.0 * p.closed_loop.success_rate,
@@ -72,7 +77,7 @@ fn table(r: &EvalReport) {
             100.0 * o.collision_accuracy
         );
         for (k, m) in p.offline.per_keyframe.iter().enumerate() {
-            println!(
+            outln!(
                 "  keyframe {k:<37} {:>9} {:>12.2} {:>12.1} {:>8.0}% {:>9.0}%",
                 m.count,
                 100.0 * m.position_error_m,
@@ -123,7 +128,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let report = evaluate_with_progress(&models, &settings, &args.backend, args.json)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         table(&report);
     }

@@ -89,7 +89,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     std::fs::write(&args.output, write_floats(&arrays)?)
         .with_context(|| format!("{}: cannot write", args.output.display()))?;
-    println!(
+    outln!(
         "forward of preset `{}` on {batch} x {points} points: {:.1} ms; {} weight tensors loaded, {} \
          unused; wrote {}",
         config.name,

@@ -37,7 +37,7 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     if args.list {
         for task in all_tasks() {
-            println!("{:<30} {}", task.name(), task.description());
+            outln!("{:<30} {}", task.name(), task.description());
         }
         return Ok(());
     }
@@ -79,7 +79,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 demo.keyframes
             );
         }
-        println!(
+        outln!(
             "{}: {} episodes, {frames} frames in {:.1} s -> {}",
             task.name(),
             args.episodes,

@@ -95,14 +95,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "state_dict_tensors": tensors,
             "parts": parts.iter().map(|(n, c, t)| serde_json::json!({"part": n, "parameters": c, "tensors": t})).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
     let b = &config.backbone;
     let channels = b.stage_channels();
-    println!(
+    outln!(
         "SGRv2 preset `{}`: {} points, PointNeXt width {}",
-        config.name, config.num_points, b.width
+        config.name,
+        config.num_points,
+        b.width
     );
     let mut points = config.num_points;
     for (stage, &c) in channels.iter().enumerate() {
@@ -119,21 +121,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 b.nsample
             )
         };
-        println!("  stage {stage}: {points:>5} points x {c:>4} channels  {blocks}");
+        outln!("  stage {stage}: {points:>5} points x {c:>4} channels  {blocks}");
     }
     if let Some(s) = config.semantic_channels {
-        println!("  semantic features: {s} channels, fused after stage 2");
+        outln!("  semantic features: {s} channels, fused after stage 2");
     }
     let a = &config.ablation;
-    println!(
+    outln!(
         "  ablations: no decoder {}, absolute position {}, uniform weights {}",
-        a.no_decoder, a.absolute_position, a.uniform_weights
+        a.no_decoder,
+        a.absolute_position,
+        a.uniform_weights
     );
-    println!();
-    println!("{:<44} {:>12} {:>8}", "part", "parameters", "tensors");
+    outln!();
+    outln!("{:<44} {:>12} {:>8}", "part", "parameters", "tensors");
     for (name, count, t) in &parts {
-        println!("{name:<44} {count:>12} {t:>8}");
+        outln!("{name:<44} {count:>12} {t:>8}");
     }
-    println!("{:<44} {trainable:>12} {tensors:>8}", "total (trainable; state-dict tensors)");
+    outln!("{:<44} {trainable:>12} {tensors:>8}", "total (trainable; state-dict tensors)");
     Ok(())
 }

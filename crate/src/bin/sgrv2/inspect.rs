@@ -105,21 +105,29 @@ fn report(episode: &Episode, frame: usize) -> anyhow::Result<Report> {
 }
 
 fn print_text(r: &Report) {
-    println!("episode    {}", r.episode);
+    outln!("episode    {}", r.episode);
     let variation = r.variation.map(|v| format!(", variation {v}")).unwrap_or_default();
-    println!("task       {}{variation}", r.task.as_deref().unwrap_or("(unknown)"));
-    println!("frames     {}", r.frames);
-    println!();
-    println!(
+    outln!("task       {}{variation}", r.task.as_deref().unwrap_or("(unknown)"));
+    outln!("frames     {}", r.frames);
+    outln!();
+    outln!(
         "{:<16} {:>9} {:>10} {:>10} {:>6} {:>6} {:>6} {:>6}  {:>10}  mean in bounds (m)",
-        "camera", "size", "fx", "fy", "cx", "cy", "near", "far", "in bounds"
+        "camera",
+        "size",
+        "fx",
+        "fy",
+        "cx",
+        "cy",
+        "near",
+        "far",
+        "in bounds"
     );
     for c in &r.cameras {
         let mean = c
             .mean_in_bounds
             .map(|m| format!("{:.4} {:.4} {:.4}", m[0], m[1], m[2]))
             .unwrap_or_else(|| "-".into());
-        println!(
+        outln!(
             "{:<16} {:>9} {:>10.4} {:>10.4} {:>6.1} {:>6.1} {:>6.3} {:>6.3}  {:>10}  {mean}",
             c.name,
             format!("{}x{}", c.width, c.height),
@@ -132,21 +140,29 @@ fn print_text(r: &Report) {
             c.points_in_bounds,
         );
     }
-    println!(
+    outln!(
         "{:<16} {:>72}  (frame {}, bounds {:?} .. {:?})",
-        "all", r.points_in_bounds, r.points_frame, r.bounds.min, r.bounds.max
+        "all",
+        r.points_in_bounds,
+        r.points_frame,
+        r.bounds.min,
+        r.bounds.max
     );
-    println!();
+    outln!();
     let frames: Vec<String> = r.keyframes.iter().map(|k| k.frame.to_string()).collect();
-    println!("keyframes  {} at frames [{}]", r.keyframes.len(), frames.join(", "));
-    println!(
+    outln!("keyframes  {} at frames [{}]", r.keyframes.len(), frames.join(", "));
+    outln!(
         "{:>6}  {:<26} {:<36} {:<8} {:<10} bins (x y z)",
-        "frame", "position (m)", "quaternion (x y z w)", "gripper", "collisions"
+        "frame",
+        "position (m)",
+        "quaternion (x y z w)",
+        "gripper",
+        "collisions"
     );
     for k in &r.keyframes {
         let a = &k.action;
         let q = a.rotation.0;
-        println!(
+        outln!(
             "{:>6}  {:<26} {:<36} {:<8} {:<10} {} {} {}",
             k.frame,
             format!("{:.4} {:.4} {:.4}", a.position[0], a.position[1], a.position[2]),
@@ -159,7 +175,7 @@ fn print_text(r: &Report) {
         );
     }
     for w in &r.warnings {
-        println!("warning: {w}");
+        outln!("warning: {w}");
     }
 }
 
@@ -180,7 +196,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         std::fs::write(path, png).with_context(|| format!("{}: cannot write", path.display()))?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         print_text(&r);
     }

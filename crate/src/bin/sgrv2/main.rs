@@ -1,5 +1,16 @@
 //! The `sgrv2` command line: inspect RLBench episodes, describe and run the network, benchmark.
 
+/// `println!` through [`stdout::write`]: quiet when the pipe closes.
+macro_rules! outln {
+    () => { $crate::stdout::write(format_args!("\n")) };
+    ($($arg:tt)*) => { $crate::stdout::write(format_args!("{}\n", format_args!($($arg)*))) };
+}
+
+/// `print!` through [`stdout::write`].
+macro_rules! out {
+    ($($arg:tt)*) => { $crate::stdout::write(format_args!($($arg)*)) };
+}
+
 mod bench;
 mod eval;
 mod forward;
@@ -10,6 +21,7 @@ mod options;
 mod predict;
 mod ship;
 mod site;
+mod stdout;
 mod study;
 mod train;
 

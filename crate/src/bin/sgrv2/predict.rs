@@ -55,9 +55,9 @@ fn print_text(r: &Report) {
     let p = &r.prediction;
     let a = &p.action;
     let q = a.rotation.0;
-    println!("episode    {} frame {} (keyframe step {})", r.episode, r.frame, r.step);
-    println!("points     {}", p.points.len());
-    println!(
+    outln!("episode    {} frame {} (keyframe step {})", r.episode, r.frame, r.step);
+    outln!("points     {}", p.points.len());
+    outln!(
         "predicted  position {:.4} {:.4} {:.4} m, quaternion {:.4} {:.4} {:.4} {:.4} (bins {:?}), \
          gripper {} ({:.2}), collisions {} ({:.2})",
         a.position[0],
@@ -75,7 +75,7 @@ fn print_text(r: &Report) {
     );
     if let Some(c) = &r.next_keyframe {
         let t = &c.truth;
-        println!(
+        outln!(
             "truth      position {:.4} {:.4} {:.4} m (keyframe at frame {}), bins {:?}, gripper {}, \
              collisions {}",
             t.position[0],
@@ -86,7 +86,7 @@ fn print_text(r: &Report) {
             if t.gripper_open { "open" } else { "closed" },
             if t.ignore_collisions { "ignored" } else { "avoided" },
         );
-        println!(
+        outln!(
             "error      position {:.1} cm, rotation {:.1} deg, gripper {}, collision {}",
             c.position_error_m * 100.0,
             c.rotation_error_deg,
@@ -96,7 +96,7 @@ fn print_text(r: &Report) {
     }
     let StageTimings { crop_and_sampling_ms, index_plan_ms, network_ms, decode_action_ms } =
         p.timings;
-    println!(
+    outln!(
         "timings    crop + sampling {crop_and_sampling_ms:.1} ms, FPS / ball query / 3-NN \
          {index_plan_ms:.1} ms, network {network_ms:.1} ms, decode {decode_action_ms:.2} ms"
     );
@@ -135,7 +135,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         next_keyframe,
     };
     if args.json {
-        println!("{}", serde_json::to_string(&report)?);
+        outln!("{}", serde_json::to_string(&report)?);
     } else {
         print_text(&report);
     }

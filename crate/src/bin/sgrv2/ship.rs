@@ -102,6 +102,22 @@ fn card(
         if config.demo_augmentation { "on" } else { "off" },
         config.seed
     )?;
+    let a = &config.augmentation;
+    let label = match a.label_yaw {
+        sgrv2::sim::ExpertYaw::Turns => "turned with the scene".to_string(),
+        sgrv2::sim::ExpertYaw::Fixed => "kept (the expert's yaw does not follow the scene)".into(),
+        sgrv2::sim::ExpertYaw::TurnsModulo { period_degrees } => {
+            format!(
+                "turned with the scene, folded every {period_degrees} degrees as the expert does"
+            )
+        }
+    };
+    writeln!(
+        s,
+        "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps (rotation label {label}), \
+         colour drop {} |",
+        a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
+    )?;
     writeln!(
         s,
         "| wall time | {wall:.0} s on this 2-core machine ({:.2} steps/s) |",
@@ -191,7 +207,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         out.join("README.md"),
         card(&args.task, &run, &log, wall, &eval, args.heldout, &hashes)?,
     )?;
-    println!(
+    outln!(
         "{}: closed-loop success {:.0} % (last 5 checkpoints {:.1} % +- {:.1}); card in {}",
         args.task,
         100.0 * eval.model.success_rate,

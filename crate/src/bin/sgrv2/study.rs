@@ -216,7 +216,7 @@ fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> anyhow::Result<()
     }
     std::fs::write(with("md"), md)?;
     std::fs::write(with("json"), serde_json::to_string_pretty(cells)?)?;
-    print!("{md}");
+    out!("{md}");
     Ok(())
 }
 

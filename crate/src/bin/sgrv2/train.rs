@@ -27,6 +27,15 @@ pub enum Ablation {
     NoDense,
 }
 
+/// Which rotation label a yaw-perturbed example carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum YawLabel {
+    /// What the suite task's expert would do in the turned scene (for `--data`: `turns`).
+    Expert,
+    /// Turned with the scene, as the authors do.
+    Turns,
+}
+
 /// Arguments of `sgrv2 train`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -79,6 +88,12 @@ pub struct Args {
     /// perturbation and turns nothing).
     #[arg(long)]
     perturb_yaw: Option<f64>,
+    /// Largest translation of the SE(3) perturbation per axis in metres (authors: 0.125).
+    #[arg(long)]
+    perturb_translation: Option<f64>,
+    /// The rotation label under the yaw perturbation.
+    #[arg(long, value_enum, default_value_t = YawLabel::Expert)]
+    yaw_label: YawLabel,
     /// The run folder.
     #[arg(long)]
     out: PathBuf,
@@ -113,6 +128,8 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_augmentation: false,
         no_demo_augmentation: false,
         perturb_yaw: None,
+        perturb_translation: None,
+        yaw_label: YawLabel::Expert,
         out,
         resume,
         backend,
@@ -155,6 +172,12 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     }
     if let Some(yaw) = args.perturb_yaw {
         config.augmentation.yaw_degrees = yaw;
+    }
+    if let Some(metres) = args.perturb_translation {
+        config.augmentation.translation = metres;
+    }
+    if let (YawLabel::Expert, Some(task)) = (args.yaw_label, &args.task) {
+        config.augmentation.label_yaw = crate::options::task(task)?.expert_yaw();
     }
     config.steps = args.steps.unwrap_or(config.steps);
     config.batch = args.batch.unwrap_or(config.batch);
@@ -258,7 +281,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         format!("{} ({})", args.task.as_deref().unwrap_or("dataset"), config.policy.network.name);
     std::fs::write(args.out.join("loss_curve.svg"), loss_curve(&trained.log, &title))?;
     let steps = config.steps.saturating_sub(trained.start);
-    println!(
+    outln!(
         "trained {steps} steps in {:.0} s ({:.2} steps/s); policy in {}",
         trained.seconds,
         steps as f64 / trained.seconds.max(1e-9),

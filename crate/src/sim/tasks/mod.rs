@@ -17,6 +17,7 @@ use super::shapes::Shape;
 use crate::geometry::{Pose, Quaternion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 /// One keyframe of an expert: where the gripper goes, whether it is open there, and whether the
 /// motion there may ignore collisions.
@@ -46,6 +47,31 @@ pub trait Task: Sync {
     fn success(&self, scene: &Scene) -> bool;
     /// RLBench's `task_low_dim_state` (object positions the task is about).
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64>;
+    /// How the expert's gripper yaw answers a turn of the whole scene (the training perturbation's
+    /// rotation label follows it).
+    fn expert_yaw(&self) -> ExpertYaw;
+}
+
+/// How an expert's keyframe yaw answers a turn of the whole scene about the vertical: what the
+/// expert would do in the turned scene, and so the rotation label a yaw-perturbed training example
+/// must carry for the label to stay a function of what the cloud shows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExpertYaw {
+    /// The yaw turns with the scene (the authors' augmentation; right when the object the gripper
+    /// aligns with shows its orientation and has no symmetry the expert folds).
+    #[default]
+    Turns,
+    /// The yaw stays whatever the scene's turn (a target with no orientation, such as a sphere or a
+    /// round button: the expert always points the same way).
+    Fixed,
+    /// The yaw turns with the scene, then by whole periods back to within half a period of a
+    /// gripper pointing down at yaw 0 ([`top_down`]`(0)`): the expert's fold of a symmetric
+    /// object's yaw (a cube every 90 degrees).
+    TurnsModulo {
+        /// The object's symmetry (degrees).
+        period_degrees: f64,
+    },
 }
 
 /// Every task, in `--list` order.

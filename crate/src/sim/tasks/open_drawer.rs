@@ -1,7 +1,7 @@
 //! `open_drawer`: grasp the drawer's handle (a contact grasp: collisions ignored) and pull the drawer
 //! open. The cabinet faces the robot at a random yaw, so the grasp turns with it.
 
-use super::{TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
+use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -155,5 +155,9 @@ impl Task for OpenDrawer {
         let mut v = scene.position_of("drawer_handle").to_vec();
         v.push(scene.links.first().map_or(0.0, |l| l.value));
         v
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::Turns
     }
 }

@@ -2,8 +2,8 @@
 //! blocks of other colours, and lift it to the green marker.
 
 use super::{
-    Task, Waypoint, above, base_scene, colour, cube, distance, other_colours, spread, top_down,
-    waypoint,
+    ExpertYaw, Task, Waypoint, above, base_scene, colour, cube, distance, other_colours, spread,
+    top_down, waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
@@ -87,5 +87,9 @@ impl Task for PickAndLift {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         [scene.position_of("block"), scene.position_of("lift_target")].concat()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::TurnsModulo { period_degrees: 90.0 }
     }
 }

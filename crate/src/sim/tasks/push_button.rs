@@ -1,7 +1,7 @@
 //! `push_button`: close the gripper above the button, then press its cap down (a contact motion, so
 //! collisions are ignored for it).
 
-use super::{TABLE_TOP, Task, Waypoint, above, base_scene, colour, top_down, waypoint};
+use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, colour, top_down, waypoint};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -74,5 +74,9 @@ impl Task for PushButton {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         scene.position_of("button").to_vec()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::Fixed
     }
 }

@@ -3,7 +3,9 @@
 
 use super::open_drawer::{TRAVEL, add_cabinet, cabinet_of};
 use super::pick_and_lift::grasp_yaw;
-use super::{TABLE_TOP, Task, Waypoint, above, base_scene, colour, cube, top_down, waypoint};
+use super::{
+    ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, colour, cube, top_down, waypoint,
+};
 use crate::sim::scene::{ObjectKind, Scene};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -88,5 +90,9 @@ impl Task for PutItemInDrawer {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         [scene.position_of("item"), scene.position_of("drawer_handle")].concat()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::TurnsModulo { period_degrees: 90.0 }
     }
 }

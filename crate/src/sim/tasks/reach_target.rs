@@ -2,7 +2,9 @@
 //! As in RLBench, the spheres hang in the air above the table and the target's position is the task's
 //! low-dimensional state.
 
-use super::{Task, Waypoint, base_scene, colour, distance, other_colours, top_down, waypoint};
+use super::{
+    ExpertYaw, Task, Waypoint, base_scene, colour, distance, other_colours, top_down, waypoint,
+};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -64,5 +66,9 @@ impl Task for ReachTarget {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         scene.position_of("target").to_vec()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::Fixed
     }
 }

@@ -3,7 +3,8 @@
 
 use super::pick_and_lift::SIDE;
 use super::{
-    TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours, spread, top_down, waypoint,
+    ExpertYaw, TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours, spread,
+    top_down, waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
@@ -89,5 +90,9 @@ impl Task for SlideBlockToColorTarget {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         [scene.position_of("block"), scene.position_of("target")].concat()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::Turns
     }
 }

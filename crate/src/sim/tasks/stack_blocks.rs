@@ -3,8 +3,8 @@
 
 use super::pick_and_lift::{SIDE, grasp_yaw};
 use super::{
-    Task, Waypoint, above, base_scene, colour, cube, other_colours, planar_distance, spread,
-    top_down, waypoint,
+    ExpertYaw, Task, Waypoint, above, base_scene, colour, cube, other_colours, planar_distance,
+    spread, top_down, waypoint,
 };
 use crate::sim::scene::{ObjectKind, Scene};
 use rand::Rng;
@@ -70,5 +70,9 @@ impl Task for StackBlocks {
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
         [scene.position_of("red_block"), scene.position_of("blue_block")].concat()
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::TurnsModulo { period_degrees: 90.0 }
     }
 }

@@ -1,7 +1,7 @@
 //! `turn_tap`: grasp the tap's handle and turn it a quarter turn (the gripper rotates 90 degrees about
 //! the vertical while holding it).
 
-use super::{TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
+use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -85,5 +85,9 @@ impl Task for TurnTap {
         let mut v = scene.position_of("tap_handle").to_vec();
         v.push(scene.links.first().map_or(0.0, |l| l.value));
         v
+    }
+
+    fn expert_yaw(&self) -> ExpertYaw {
+        ExpertYaw::Turns
     }
 }

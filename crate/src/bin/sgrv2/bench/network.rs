@@ -37,13 +37,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         preprocess(source, &bounds, &sampling, Perturb::default())?;
     let proprio = [1.0, 0.04, 0.04, 1.0];
     let device = args.backend.device()?;
-    println!(
+    outln!(
         "network latency, batch 1, {} points of {} frame 0, backend {} ({} repeats, medians)",
-        args.points, episode.name, args.backend.name, args.repeats
+        args.points,
+        episode.name,
+        args.backend.name,
+        args.repeats
     );
-    println!(
+    outln!(
         "{:<8} {:>12} {:>16} {:>14} {:>12}",
-        "preset", "parameters", "index plan ms", "forward ms", "total ms"
+        "preset",
+        "parameters",
+        "index plan ms",
+        "forward ms",
+        "total ms"
     );
     for name in args.presets.split(',').map(str::trim) {
         let mut config = crate::options::preset("--presets", name)?;
@@ -60,7 +67,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         });
         let (plan, _) = summary(&t_plan);
         let (forward, _) = summary(&t_forward);
-        println!(
+        outln!(
             "{name:<8} {:>12} {plan:>16.1} {forward:>14.1} {:>12.1}",
             model.trainable_params(),
             plan + forward

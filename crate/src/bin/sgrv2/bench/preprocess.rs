@@ -196,14 +196,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if args.fpsample {
         rows.extend(fpsample_rows(args, &cloud.xyz, &fps)?);
     }
-    println!(
+    outln!(
         "preprocessing of {} frame {} ({} repeats; ours single-threaded)",
-        episode.name, args.frame, r
+        episode.name,
+        args.frame,
+        r
     );
-    println!("{:<52} {:>10} {:>10}  note", "stage", "median ms", "min ms");
+    outln!("{:<52} {:>10} {:>10}  note", "stage", "median ms", "min ms");
     for row in rows {
         let (median, min) = summary(&row.seconds);
-        println!("{:<52} {median:>10.2} {min:>10.2}  {}", row.label, row.note);
+        outln!("{:<52} {median:>10.2} {min:>10.2}  {}", row.label, row.note);
     }
     Ok(())
 }

@@ -16,8 +16,8 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     use sgrv2::data::KeyframeAction;
     use sgrv2::sim::{Env, all_tasks};
-    println!("task suite, {} repeats, medians (single thread)", args.repeats);
-    println!("{:<30} {:>16} {:>20}", "task", "observe ms", "first expert step ms");
+    outln!("task suite, {} repeats, medians (single thread)", args.repeats);
+    outln!("{:<30} {:>16} {:>20}", "task", "observe ms", "first expert step ms");
     for task in all_tasks() {
         let mut render = Vec::new();
         let mut step = Vec::new();
@@ -42,7 +42,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         let (r, _) = summary(&render);
         let (s, _) = summary(&step);
-        println!("{:<30} {r:>16.2} {s:>20.2}", task.name());
+        outln!("{:<30} {r:>16.2} {s:>20.2}", task.name());
     }
     Ok(())
 }

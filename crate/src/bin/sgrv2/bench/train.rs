@@ -60,7 +60,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let steps: Vec<f64> = seconds.windows(2).skip(warm_up - 1).map(|w| w[1] - w[0]).collect();
     let (step, _) = summary(&steps);
     let (prep, _) = summary(&example);
-    println!(
+    outln!(
         "train {} on {} ({} points, batch {}): {:.2} steps/s; a step {step:.0} ms of which examples \
          {:.0} ms ({} x {prep:.1} ms), forward + backward + AdamW the rest (medians of {} steps)",
         args.preset,
