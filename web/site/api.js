@@ -19,24 +19,29 @@ export function createApi() {
   return api;
 }
 
-// Refuses a `kind` (`colour mode`) that is not one of the values of the `<select id>`, listing them.
-function known(kind, id, value) {
-  const names = [...$(id).options].map((option) => option.value);
+// Refuses a `kind` (`colour mode`) that is not one of `names`, listing them: a script's typo, so the
+// page itself is left as it was (no banner, no console error).
+function known(kind, names, value) {
   if (!names.includes(value)) throw new Error(`${kind} ${JSON.stringify(value)}: unknown; the ${kind}s are ${names.join(', ')}`);
 }
 
-export function bindApi({ api, episodes, evaluator, view }) {
+const choices = (id) => [...$(id).options].map((option) => option.value);
+
+export function bindApi({ api, episodes, evaluator, tasks, view }) {
   Object.assign(api, {
     predictFiles: (files) => episodes.showFiles(files),
-    selectTask: (task) => episodes.selectTask(task),
+    selectTask: async (task) => {
+      known('task', tasks.names(), task);
+      return episodes.selectTask(task);
+    },
     selectKeyframe: (index) => episodes.selectKeyframe(index),
     setColorMode: async (mode) => {
-      known('colour mode', 'color-mode', mode);
+      known('colour mode', choices('color-mode'), mode);
       $('color-mode').value = mode;
       view.setColorMode(mode);
     },
     setBackend: async (backend) => {
-      known('backend', 'backend-select', backend);
+      known('backend', choices('backend-select'), backend);
       return episodes.switchBackend(backend);
     },
     evaluate: (options) => evaluator.run(options),

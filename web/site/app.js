@@ -98,7 +98,7 @@ async function boot() {
   $('backend-select').value = preference;
   const evaluator = new Evaluator(page);
   new ClosedLoopPanel(page);
-  bindApi({ api, episodes: page.episodes, evaluator, view: page.view });
+  bindApi({ api, episodes: page.episodes, evaluator, tasks: page.tasks, view: page.view });
   bindControls();
   const asked = params.get('task');
   const known = page.tasks.has(asked);

@@ -114,8 +114,8 @@ fn card(
     };
     writeln!(
         s,
-        "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps (rotation label {label}), \
-         colour drop {} |",
+        "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps; rotation label \
+         {label}; colour drop {} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
     writeln!(
