@@ -45,22 +45,50 @@ impl NetworkInput {
         semantic: Option<&[f32]>,
         device: &Device,
     ) -> Result<Self, ModelError> {
-        if batch == 0 || xyz.is_empty() || !xyz.len().is_multiple_of(3 * batch) {
-            return Err(ModelError::InputShape {
-                field: "xyz".into(),
-                got: xyz.len(),
-                expected: 3 * batch.max(1),
-                shape: "a non-zero multiple of it: [B, N, 3]".into(),
-            });
-        }
-        let n = xyz.len() / (3 * batch);
-        let stride = config.backbone.strides.iter().product::<usize>();
-        if n < stride {
-            return Err(ModelError::TooFewPoints { points: n, minimum: stride });
-        }
+        let plans = Self::plans(config, batch, xyz)?;
+        Self::with_plans(config, batch, xyz, rgb, proprio, semantic, &plans, device)
+    }
+
+    /// The index plans of a batch's clouds: plain CPU work, no device, so training builds the next
+    /// batch's on another thread.
+    ///
+    /// # Shapes
+    /// `xyz: [B, N, 3]` -> `[B]` plans.
+    pub fn plans(
+        config: &SgrV2Config,
+        batch: usize,
+        xyz: &[f32],
+    ) -> Result<Vec<CloudPlan>, ModelError> {
+        let n = points_per_cloud(config, batch, xyz)?;
+        Ok(xyz
+            .chunks_exact(3 * n)
+            .map(|c| {
+                let cloud: Vec<Point> = c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+                CloudPlan::new(&config.backbone, &cloud, !config.ablation.no_decoder)
+            })
+            .collect())
+    }
+
+    /// [`Self::from_arrays`] with the plans already made by [`Self::plans`] from the same `xyz`.
+    ///
+    /// # Shapes
+    /// As [`Self::from_arrays`]; `plans: [B]`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_plans(
+        config: &SgrV2Config,
+        batch: usize,
+        xyz: &[f32],
+        rgb: &[f32],
+        proprio: &[f32],
+        semantic: Option<&[f32]>,
+        plans: &[CloudPlan],
+        device: &Device,
+    ) -> Result<Self, ModelError> {
+        let n = points_per_cloud(config, batch, xyz)?;
+        expect_len("plans", plans.len(), batch, "[B]")?;
         expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
         expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
-        for (field, values) in [("xyz", xyz), ("rgb", rgb), ("proprio", proprio)] {
+        for (field, values) in [("rgb", rgb), ("proprio", proprio)] {
             if let Some(index) = values.iter().position(|v| !v.is_finite()) {
                 let value = values[index];
                 return Err(ModelError::NonFinite { field: field.into(), index, value });
@@ -75,20 +103,34 @@ impl NetworkInput {
                 Some(Tensor::from_data(TensorData::new(s.to_vec(), [batch, c, n]), device))
             }
         };
-        let clouds: Vec<Vec<Point>> = xyz
-            .chunks_exact(3 * n)
-            .map(|c| c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect())
-            .collect();
-        let plans: Vec<CloudPlan> = clouds
-            .iter()
-            .map(|c| CloudPlan::new(&config.backbone, c, !config.ablation.no_decoder))
-            .collect();
         Ok(Self {
             xyz: Tensor::from_data(TensorData::new(xyz.to_vec(), [batch, n, 3]), device),
             rgb: Tensor::from_data(TensorData::new(rgb.to_vec(), [batch, n, 3]), device),
             proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
             semantic,
-            plan: BatchPlan::new(&plans, config.backbone.nsample, device),
+            plan: BatchPlan::new(plans, config.backbone.nsample, device),
         })
     }
+}
+
+/// Points per cloud of a batch's flat `xyz`, refusing a shape, a count or a value the network cannot
+/// take.
+fn points_per_cloud(config: &SgrV2Config, batch: usize, xyz: &[f32]) -> Result<usize, ModelError> {
+    if batch == 0 || xyz.is_empty() || !xyz.len().is_multiple_of(3 * batch) {
+        return Err(ModelError::InputShape {
+            field: "xyz".into(),
+            got: xyz.len(),
+            expected: 3 * batch.max(1),
+            shape: "a non-zero multiple of it: [B, N, 3]".into(),
+        });
+    }
+    let n = xyz.len() / (3 * batch);
+    let stride = config.backbone.strides.iter().product::<usize>();
+    if n < stride {
+        return Err(ModelError::TooFewPoints { points: n, minimum: stride });
+    }
+    if let Some(index) = xyz.iter().position(|v| !v.is_finite()) {
+        return Err(ModelError::NonFinite { field: "xyz".into(), index, value: xyz[index] });
+    }
+    Ok(n)
 }

@@ -52,6 +52,9 @@ pub enum TrainError {
         /// The loss.
         value: f64,
     },
+    /// The thread that builds the next batch stopped without handing one over (it panicked).
+    #[error("the batch-building thread stopped unexpectedly")]
+    BatchBuilder,
 }
 
 pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> TrainError {

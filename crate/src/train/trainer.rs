@@ -1,6 +1,8 @@
 //! The training loop: batches of augmented examples, the loss, AdamW with a linear warm-up and a cosine
 //! schedule, on burn's autodiff over a CPU backend, resuming from the run's last checkpoint when asked;
-//! the run's files are [`super::run_folder`]'s.
+//! the run's files are [`super::run_folder`]'s. The next batch (its examples and index plans, plain
+//! CPU work) is built on a second thread while the network steps, from the same random stream in the
+//! same order, so the weights do not depend on the overlap.
 
 use super::config::TrainConfig;
 use super::dataset::{Example, TrainingSet};
@@ -11,6 +13,7 @@ use super::run_folder::{
     save_checkpoint,
 };
 use crate::data::PointSampling;
+use crate::model::plan::CloudPlan;
 use crate::model::weights::load_weights_file;
 use crate::model::{ModelError, NetworkInput};
 use crate::policy::{Policy, PolicyConfig};
@@ -40,17 +43,53 @@ fn scalar(t: Tensor<1>) -> f64 {
     t.into_data().try_into_vec_as::<f64>().ok().and_then(|v| v.first().copied()).unwrap_or(f64::NAN)
 }
 
-/// Stacks examples into the network's input and the targets.
+/// One step's batch as the builder thread hands it over: the examples, their index plans, and the
+/// random state right after drawing them (what a checkpoint at this step saves).
+struct Batch {
+    examples: Vec<Example>,
+    xyz: Vec<f32>,
+    plans: Vec<CloudPlan>,
+    rng: ChaCha8Rng,
+}
+
+/// Draws one step's batch from `rng`: `batch` random samples of `set`, augmented, and their plans.
+fn draw_batch(
+    config: &TrainConfig,
+    set: &TrainingSet,
+    sampling: &PointSampling,
+    rng: &mut ChaCha8Rng,
+) -> Result<Batch, TrainError> {
+    let examples = (0..config.batch)
+        .map(|_| {
+            let i = rng.random_range(0..set.len());
+            set.example(i, &config.augmentation, sampling, rng)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
+    let plans = NetworkInput::plans(&config.policy.network, examples.len(), &xyz)?;
+    Ok(Batch { examples, xyz, plans, rng: rng.clone() })
+}
+
+/// Stacks a batch into the network's input and the targets.
 fn batch_tensors(
-    examples: &[Example],
+    batch: &Batch,
     policy: &PolicyConfig,
     device: &Device,
 ) -> Result<(NetworkInput, Targets), ModelError> {
+    let examples = &batch.examples;
     let b = examples.len();
-    let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
-    let input = NetworkInput::from_arrays(&policy.network, b, &xyz, &rgb, &proprio, None, device)?;
+    let input = NetworkInput::with_plans(
+        &policy.network,
+        b,
+        &batch.xyz,
+        &rgb,
+        &proprio,
+        None,
+        &batch.plans,
+        device,
+    )?;
     let ints = |v: Vec<i32>, shape: Vec<usize>| TensorData::new(v, shape);
     let targets = Targets {
         translation: Tensor::from_data(
@@ -143,42 +182,55 @@ pub fn train_on(
     let sampling = PointSampling { seed: None, ..config.policy.sampling };
     let bins = config.policy.network.rotation_bins;
     let started = Instant::now();
-    for step in start..config.steps {
-        let examples = (0..config.batch)
-            .map(|_| {
-                let i = rng.random_range(0..set.len());
-                set.example(i, &config.augmentation, &sampling, &mut rng)
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        let (input, targets) = batch_tensors(&examples, &config.policy, &device)?;
-        let out = model.forward(&input);
-        let l = loss(&out, &targets, bins, config.dense);
-        let lr = config.learning_rate(step);
-        let line = StepLog {
-            step,
-            lr,
-            total: scalar(l.total.clone()),
-            translation: scalar(l.translation),
-            rotation: scalar(l.rotation),
-            gripper: scalar(l.gripper),
-            collision: scalar(l.collision),
-            dense_translation: scalar(l.dense_translation),
-            dense_others: scalar(l.dense_others),
-            seconds: started.elapsed().as_secs_f64(),
-        };
-        if !line.total.is_finite() {
-            return Err(TrainError::Diverged { step, value: line.total });
+    let model = std::thread::scope(|scope| -> Result<_, TrainError> {
+        let mut model = model;
+        // One batch ahead: the builder blocks until the step before has taken its batch.
+        let (sender, batches) = std::sync::mpsc::sync_channel::<Result<Batch, TrainError>>(1);
+        let mut builder_rng = rng.clone();
+        let sampling = &sampling;
+        scope.spawn(move || {
+            for _ in start..config.steps {
+                let batch = draw_batch(config, set, sampling, &mut builder_rng);
+                let failed = batch.is_err();
+                // A closed channel means the loop below has stopped (an error): stop too.
+                if sender.send(batch).is_err() || failed {
+                    break;
+                }
+            }
+        });
+        for step in start..config.steps {
+            let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
+            let (input, targets) = batch_tensors(&batch, &config.policy, &device)?;
+            let out = model.forward(&input);
+            let l = loss(&out, &targets, bins, config.dense);
+            let lr = config.learning_rate(step);
+            let line = StepLog {
+                step,
+                lr,
+                total: scalar(l.total.clone()),
+                translation: scalar(l.translation),
+                rotation: scalar(l.rotation),
+                gripper: scalar(l.gripper),
+                collision: scalar(l.collision),
+                dense_translation: scalar(l.dense_translation),
+                dense_others: scalar(l.dense_others),
+                seconds: started.elapsed().as_secs_f64(),
+            };
+            if !line.total.is_finite() {
+                return Err(TrainError::Diverged { step, value: line.total });
+            }
+            let grads = GradientsParams::from_grads(l.total.backward(), &model);
+            model = optim.step(lr, model, grads);
+            let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
+            writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
+            on_step(&line);
+            log.push(line);
+            if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
+                save_checkpoint(run, step + 1, &model, &optim, &batch.rng, config)?;
+            }
         }
-        let grads = GradientsParams::from_grads(l.total.backward(), &model);
-        model = optim.step(lr, model, grads);
-        let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
-        writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
-        on_step(&line);
-        log.push(line);
-        if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
-            save_checkpoint(run, step + 1, &model, &optim, &rng, config)?;
-        }
-    }
+        Ok(model)
+    })?;
     let inference = model.valid();
     let policy = Policy::from_model(inference, config.policy.clone(), backend)?;
     policy.save_dir(&run.join("model"))?;
