@@ -30,8 +30,20 @@ pub struct SgrV2Output {
     pub point_weights_gripper: Tensor<2>,
     /// `[B, N]` collision weights.
     pub point_weights_collision: Tensor<2>,
-    /// `[B, N, 220]` per-point logits (x | y | z bins, gripper, collision), for the dense losses.
-    pub point_logits: Tensor<3>,
+    /// Every point's own probabilities, for the dense losses.
+    pub point_probs: PointProbs,
+}
+
+/// Every point's probabilities (each group of the last head layer's logits softmaxed once, for the
+/// aggregation and the dense losses alike).
+#[derive(Clone, Debug)]
+pub struct PointProbs {
+    /// `3 x [B, N, bins]` per rotation axis (x, y, z).
+    pub rotation: Vec<Tensor<3>>,
+    /// `[B, N, 2]` gripper (index 1 = open).
+    pub gripper: Tensor<3>,
+    /// `[B, N, 2]` collision (index 1 = ignore).
+    pub collision: Tensor<3>,
 }
 
 /// The heads, with the authors' field names.
@@ -155,23 +167,35 @@ impl PointHeads {
 
         let rgc_stem = self.f_rot_grip_collision_stem.forward(features); // [B, N, C]
         trace.record("rgc_stem".into(), &rgc_stem);
-        let logits = self
-            .f_rot_grip_collision2
-            .forward(self.f_rot_grip_collision1.forward(rgc_stem.clone()));
+        let hidden = self.f_rot_grip_collision1.forward(rgc_stem.clone()); // [B, N, C]
+
+        // NOTE: the authors run the last layer once, `256 -> 3 x 72 + 4`, and slice its logits; the
+        // groups are computed from the matching weight columns instead (the same sums), because
+        // each slice's backward allocates the whole `[B, N, 220]` again.
+        let bins = self.rotation_bins;
+        let group = |start: usize, len: usize| {
+            softmax(self.f_rot_grip_collision2.forward_outputs(hidden.clone(), start, len), 2)
+        };
+        let point_probs = PointProbs {
+            rotation: (0..3).map(|a| group(a * bins, bins)).collect(), // 3 x [B, N, bins]
+            gripper: group(3 * bins, 2),
+            collision: group(3 * bins + 2, 2),
+        };
+        // After the logits, as the authors order them: burn initialises a parameter when it is first
+        // read, so this order keeps the initial weights of a seed.
         let w_rot = self.weights(&self.f_rot_attention1, &self.f_rot_attention2, rgc_stem.clone());
         let w_grip =
             self.weights(&self.f_grip_attention1, &self.f_grip_attention2, rgc_stem.clone());
         let w_coll =
             self.weights(&self.f_collision_attention1, &self.f_collision_attention2, rgc_stem);
-
-        let bins = self.rotation_bins;
-        let group = |start: usize, len: usize| softmax(logits.clone().narrow(2, start, len), 2);
-        let axes: Vec<Tensor<2>> = (0..3)
-            .map(|a| weighted_sum(group(a * bins, bins), w_rot.clone())) // [B, bins]
+        let axes: Vec<Tensor<2>> = point_probs
+            .rotation
+            .iter()
+            .map(|p| weighted_sum(p.clone(), w_rot.clone())) // [B, bins]
             .collect();
         let rotation_probs = Tensor::stack(axes, 1); // [B, 3, bins]
-        let gripper_probs = weighted_sum(group(3 * bins, 2), w_grip.clone()); // [B, 2]
-        let collision_probs = weighted_sum(group(3 * bins + 2, 2), w_coll.clone()); // [B, 2]
+        let gripper_probs = weighted_sum(point_probs.gripper.clone(), w_grip.clone()); // [B, 2]
+        let collision_probs = weighted_sum(point_probs.collision.clone(), w_coll.clone()); // [B, 2]
         SgrV2Output {
             translation,
             rotation_probs,
@@ -182,7 +206,7 @@ impl PointHeads {
             point_weights_rotation: w_rot,
             point_weights_gripper: w_grip,
             point_weights_collision: w_coll,
-            point_logits: logits,
+            point_probs,
         }
     }
 }

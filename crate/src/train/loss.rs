@@ -63,14 +63,14 @@ fn aggregated_ce(probs: Tensor<2>, target: Tensor<1, Int>) -> Tensor<1> {
     nll(probs.gather(1, target.reshape([b, 1]))).mean()
 }
 
-/// Per-point probability of the true class of one logit group.
+/// Per-point negative log-probability of the true class of one group.
 ///
 /// # Shapes
-/// `logits: [B, N, C]`, `target: [B]` -> `[B, N]`.
-fn point_nll(logits: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
-    let [b, n, _] = logits.dims();
+/// `probs: [B, N, C]`, `target: [B]` -> `[B, N]`.
+fn point_nll(probs: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
+    let [b, n, _] = probs.dims();
     let index = target.reshape([b, 1, 1]).expand([b, n, 1]);
-    nll(softmax(logits, 2).gather(2, index).reshape([b, n]))
+    nll(probs.gather(2, index).reshape([b, n]))
 }
 
 /// The loss of `out` against `targets`; `dense` adds the per-point terms.
@@ -98,13 +98,12 @@ pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: bool) -> L
         let w_o = softmax(distance.neg() / DENSE_TEMPERATURE_OTHERS, 1);
         let l1 = error.abs().mean_dim(2).reshape([b, n]); // [B, N]
         let dense_t = (l1 * w_t).sum_dim(1).mean() * TRANSLATION_WEIGHT;
-        let logits = &out.point_logits;
-        let group = |start: usize, len: usize| logits.clone().narrow(2, start, len);
-        let mut per_point = point_nll(group(3 * bins, 2), targets.gripper.clone())
-            + point_nll(group(3 * bins + 2, 2), targets.collision.clone());
-        for a in 0..3 {
+        let probs = &out.point_probs;
+        let mut per_point = point_nll(probs.gripper.clone(), targets.gripper.clone())
+            + point_nll(probs.collision.clone(), targets.collision.clone());
+        for (a, axis_probs) in probs.rotation.iter().enumerate() {
             let axis = targets.bins.clone().narrow(1, a, 1).reshape([b]);
-            per_point = per_point + point_nll(group(a * bins, bins), axis);
+            per_point = per_point + point_nll(axis_probs.clone(), axis);
         }
         (dense_t, (per_point * w_o).sum_dim(1).mean())
     } else {

@@ -61,8 +61,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (step, _) = summary(&steps);
     let (prep, _) = summary(&example);
     outln!(
-        "train {} on {} ({} points, batch {}): {:.2} steps/s; a step {step:.0} ms of which examples \
-         {:.0} ms ({} x {prep:.1} ms), forward + backward + AdamW the rest (medians of {} steps)",
+        "train {} on {} ({} points, batch {}): {:.2} steps/s; a step {step:.0} ms of forward + backward \
+         + AdamW, while a second thread builds the next batch's examples ({:.0} ms: {} x {prep:.1} ms) \
+         and index plans (medians of {} steps)",
         args.preset,
         args.backend.name,
         config.policy.sampling.points,
