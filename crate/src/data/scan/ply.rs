@@ -12,14 +12,16 @@
 //! - any other vertex property (normals, alpha, intensity, lists), and any other element (faces,
 //!   edges, before or after the vertices), which is read past and ignored.
 //!
-//! Vertices with a coordinate that is NaN or infinite are dropped; every kept point's `pixel` is
-//! `(0, its vertex index in the file)`. (The parser's ascii grammar has no `nan` or `inf` words, so an
-//! ascii file that writes them is refused with the line at fault; binary files carry NaN as usual.)
+//! Vertices with a coordinate that is NaN or infinite are dropped, as in every cloud reader; every kept
+//! point's `pixel` is `(0, its vertex index in the file)`. Binary files carry NaN as usual; in an
+//! ascii file the words `nan` and `inf` (any case, signed, `infinity` too) are read as an overflowing
+//! number, because the parser's grammar has no words, so those vertices are dropped the same way.
 
 use super::cloud_file::{CloudBuilder, GREY, channel_from_float, channel_from_int};
 use crate::data::{DataError, PointCloud};
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{PropertyAccess, PropertyAccessResult, PropertyType};
+use std::borrow::Cow;
 use std::io::Cursor;
 
 /// The longest parser message kept in an error (a garbled ascii line can be megabytes long).
@@ -114,8 +116,45 @@ fn reason(e: &ply_rs_bw::parser::ParseError) -> String {
     }
 }
 
+/// An ascii file's payload with its `nan` / `inf` words as `1e999` (which parses as infinity, a
+/// coordinate the reader drops); any other file as it is.
+fn non_numbers_as_overflow(bytes: &[u8]) -> Cow<'_, [u8]> {
+    const END: &[u8] = b"end_header";
+    let Some(end) = bytes.windows(END.len()).position(|w| w == END) else {
+        return Cow::Borrowed(bytes);
+    };
+    let (header, payload) = bytes.split_at(end + END.len());
+    let ascii = header.windows(12).any(|w| w == b"format ascii");
+    if !ascii || !payload.iter().any(u8::is_ascii_alphabetic) {
+        return Cow::Borrowed(bytes);
+    }
+    let mut out = Vec::with_capacity(bytes.len());
+    out.extend_from_slice(header);
+    let mut rest = payload;
+    while !rest.is_empty() {
+        let word = rest.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(rest.len());
+        let (token, tail) = rest.split_at(word.max(1).min(rest.len()));
+        let (sign, name) = match token.first() {
+            Some(b'-') => (&b"-"[..], &token[1..]),
+            Some(b'+') => (&b""[..], &token[1..]),
+            _ => (&b""[..], token),
+        };
+        let named = |w: &str| name.eq_ignore_ascii_case(w.as_bytes());
+        if word > 0 && (named("nan") || named("inf") || named("infinity")) {
+            out.extend_from_slice(sign);
+            out.extend_from_slice(b"1e999");
+        } else {
+            out.extend_from_slice(token);
+        }
+        rest = tail;
+    }
+    Cow::Owned(out)
+}
+
 /// Reads a PLY file's vertices; `file` names it in errors.
 pub fn read_ply(bytes: &[u8], file: &str) -> Result<PointCloud, DataError> {
+    let bytes = non_numbers_as_overflow(bytes);
+    let bytes: &[u8] = &bytes;
     let ply_error =
         |e: ply_rs_bw::parser::ParseError| DataError::Ply { file: file.into(), reason: reason(&e) };
     let mut reader = Reader::new(Cursor::new(bytes));
@@ -178,6 +217,22 @@ mod tests {
         property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\n\
         element face 1\nproperty list uchar int vertex_indices\nend_header\n\
         0 0 0 1 255 0 0 255\n0.5 -1.25 2 1 0 255 0 255\n3 0 1 1\n";
+
+    #[test]
+    fn ascii_nan_and_inf_vertices_are_dropped() {
+        let head = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+            property double z\nend_header\n";
+        let body = "1 2 3\nnan 0 0\n0 -INF 0\n4 5 +Infinity\n";
+        let cloud = read_ply(format!("{head}{body}").as_bytes(), "holes.ply").unwrap();
+        assert_eq!(cloud.xyz, vec![[1.0, 2.0, 3.0]]);
+        assert_eq!(cloud.pixel, vec![(0, 0)]);
+        let err =
+            read_ply(format!("{}nan nan nan\n", head.replace('4', "1")).as_bytes(), "all.ply");
+        assert_eq!(err.unwrap_err().to_string(), "all.ply: no finite point (of 1 in the file)");
+        // Other words are still refused with the line at fault.
+        let err = read_ply(format!("{}1 2 three\n", head.replace('4', "1")).as_bytes(), "w.ply");
+        assert!(err.unwrap_err().to_string().contains("three"));
+    }
 
     #[test]
     fn ascii_with_colours_normals_and_faces() {
@@ -271,11 +326,11 @@ mod tests {
         all_nan.extend([f32::NAN.to_le_bytes(); 3].concat());
         let err = read_ply(&all_nan, "n.ply").unwrap_err();
         assert_eq!(err, DataError::NoPoints { file: "n.ply".into(), total: 1 });
-        // The parser's ascii grammar has no `nan` (binary files carry NaN fine): an error, not a panic.
+        // An ascii file whose only vertex is `nan` is refused the same way (no longer as unreadable).
         let ascii_nan = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
                          property float z\nend_header\nnan 0 0\n";
         let err = read_ply(ascii_nan.as_bytes(), "a.ply").unwrap_err();
-        assert!(err.to_string().starts_with("a.ply: not a readable PLY file: Line 8: "), "{err}");
+        assert_eq!(err, DataError::NoPoints { file: "a.ply".into(), total: 1 });
     }
 
     #[test]
