@@ -48,6 +48,14 @@ pub enum DataError {
         /// What the decoder said.
         reason: String,
     },
+    /// Bytes that are not a readable JPEG.
+    #[error("{file}: not a readable JPEG image: {reason}")]
+    Jpeg {
+        /// The image path.
+        file: String,
+        /// What the decoder said.
+        reason: String,
+    },
     /// A PNG of a colour type or bit depth this reader does not take for this role.
     #[error("{file}: {found} is not supported here (expected {expected})")]
     PngFormat {

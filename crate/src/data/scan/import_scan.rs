@@ -5,11 +5,12 @@
 //!    messages name the archive; the zip's own bytes are not kept. Zips inside zips are not expanded.
 //! 2. RLBench episodes (folders holding `low_dim_obs.pkl`, [`crate::data::rlbench`]) anywhere in the files:
 //!    all of them are read, [`Scan::Episodes`]. Other files beside them are ignored.
-//! 3. Else exactly one `.ply` ([`super::ply`]) or `.pcd` ([`super::pcd`]) file and no PNG or JSON:
+//! 3. Else exactly one `.ply` ([`super::ply`]) or `.pcd` ([`super::pcd`]) file and no image or JSON:
 //!    [`Scan::Cloud`].
-//! 4. Else exactly two `.png` and one `.json`: an RGB-D scan ([`super::rgbd`],
-//!    [`super::camera_json`]), [`Scan::Observation`]. The depth PNG is the one with `depth` in its file
-//!    name; when the names do not tell, the one that is 16-bit grey.
+//! 4. Else exactly two `.png` and one `.json`, or one `.jpg` / `.jpeg` (the colour, [`super::jpeg`]),
+//!    one `.png` (the depth) and one `.json`: an RGB-D scan ([`super::rgbd`],
+//!    [`super::camera_json`]), [`Scan::Observation`]. Of two PNGs the depth is the one with `depth` in
+//!    its file name; when the names do not tell, the one that is 16-bit grey.
 //! 5. Anything else is a [`DataError::UnsupportedScan`] listing the files and what is accepted.
 //!
 //! Extensions are compared without regard to case. Files that operating systems leave behind
@@ -28,7 +29,7 @@ use std::io::Cursor;
 
 /// What the importer reads, as error messages list it.
 pub const ACCEPTED_SCANS: &str = "an RLBench episode folder or .zip, a .ply or .pcd point cloud, or \
-                                  an RGB PNG + depth PNG + camera .json";
+                                  an RGB PNG or JPEG + depth PNG + camera .json";
 
 /// An imported scan.
 #[derive(Clone, Debug, PartialEq)]
@@ -126,8 +127,9 @@ pub fn import_scan(files: &FileMap) -> Result<Scan, DataError> {
         given.iter().copied().filter(|p| extensions.iter().any(|e| has_extension(p, e))).collect()
     };
     let (clouds, pngs, jsons) = (with(&["ply", "pcd"]), with(&["png"]), with(&["json"]));
-    match (clouds.as_slice(), pngs.as_slice(), jsons.as_slice()) {
-        ([path], [], []) => {
+    let jpegs = with(&["jpg", "jpeg"]);
+    match (clouds.as_slice(), pngs.as_slice(), jpegs.as_slice(), jsons.as_slice()) {
+        ([path], [], [], []) => {
             let file = files.display(path);
             let bytes = files.require(path)?;
             let cloud = if has_extension(path, "ply") {
@@ -137,11 +139,14 @@ pub fn import_scan(files: &FileMap) -> Result<Scan, DataError> {
             };
             Ok(Scan::Cloud { file, cloud })
         }
-        ([], [a, b], [camera]) => {
+        ([], [a, b], [], [camera]) => {
             let (rgb, depth) = colour_and_depth(files, a, b)?;
             import_rgbd(files, rgb, depth, camera).map(Scan::Observation)
         }
-        _ => Err(unsupported(files, &given, &clouds, &pngs, &jsons)),
+        ([], [depth], [rgb], [camera]) => {
+            import_rgbd(files, rgb, depth, camera).map(Scan::Observation)
+        }
+        _ => Err(unsupported(files, &given, &clouds, &[pngs, jpegs].concat(), &jsons)),
     }
 }
 
@@ -219,7 +224,7 @@ fn unsupported(
     files: &FileMap,
     given: &[&str],
     clouds: &[&str],
-    pngs: &[&str],
+    images: &[&str],
     jsons: &[&str],
 ) -> DataError {
     const SHOWN: usize = 4;
@@ -236,11 +241,11 @@ fn unsupported(
         format!("{} point clouds; give one", clouds.len())
     } else if !clouds.is_empty() {
         "a point cloud together with images or JSON; give one scan".to_string()
-    } else if !pngs.is_empty() || !jsons.is_empty() {
+    } else if !images.is_empty() || !jsons.is_empty() {
         format!(
-            "{} PNG and {} JSON files; an RGB-D scan is one colour PNG, one depth PNG and one camera \
-             .json",
-            pngs.len(),
+            "{} PNG or JPEG and {} JSON files; an RGB-D scan is one colour PNG or JPEG, one depth PNG \
+             and one camera .json",
+            images.len(),
             jsons.len()
         )
     } else if given.len() == 1 {
@@ -330,12 +335,30 @@ mod tests {
     }
 
     #[test]
+    fn a_jpeg_colour_with_a_png_depth_is_an_rgbd_scan() {
+        let jpeg = include_bytes!("testdata/colour_4x4.jpg").as_slice();
+        let mut depth = Vec::new();
+        let mut enc = png::Encoder::new(&mut depth, 4, 4);
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+        enc.write_header().unwrap().write_image_data(&[0x03, 0xe8].repeat(16)).unwrap();
+        let camera =
+            r#"{"width": 4, "height": 4, "intrinsics": [[2, 0, 2], [0, 2, 2], [0, 0, 1]]}"#;
+        let files =
+            map(&[("color.jpg", jpeg), ("depth.png", &depth), ("camera.json", camera.as_bytes())]);
+        match import_scan(&files) {
+            Ok(Scan::Observation(obs)) => assert_eq!(obs.label, "RGB-D scan drop/color.jpg"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn anything_else_says_what_was_given_and_what_is_accepted() {
         let err = import_scan(&map(&[("garbage.bin", b"\0\0")])).unwrap_err();
         assert_eq!(
             err.to_string(),
             "drop/garbage.bin: not a file the importer reads (accepted: an RLBench episode folder or \
-             .zip, a .ply or .pcd point cloud, or an RGB PNG + depth PNG + camera .json)"
+             .zip, a .ply or .pcd point cloud, or an RGB PNG or JPEG + depth PNG + camera .json)"
         );
         let err = import_scan(&map(&[("a.ply", PLY.as_bytes()), ("b.pcd", b"")])).unwrap_err();
         assert!(
@@ -343,7 +366,10 @@ mod tests {
             "{err}"
         );
         let err = import_scan(&map(&[("a.png", b""), ("c.json", b"{}")])).unwrap_err();
-        assert!(err.to_string().contains(": 1 PNG and 1 JSON files; an RGB-D scan is"), "{err}");
+        assert!(
+            err.to_string().contains(": 1 PNG or JPEG and 1 JSON files; an RGB-D scan is"),
+            "{err}"
+        );
         let err = import_scan(&map(&[("a.ply", PLY.as_bytes()), ("c.json", b"{}")])).unwrap_err();
         assert!(err.to_string().contains("a point cloud together with images or JSON"), "{err}");
         let err = import_scan(&FileMap::new("drop")).unwrap_err();

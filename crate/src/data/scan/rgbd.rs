@@ -18,6 +18,7 @@
 //! a scan's points with [`rgbd_points`], which drops them.
 
 use super::camera_json::{ScanDepth, parse_camera_json};
+use super::jpeg::decode_rgb_jpeg;
 use crate::data::rlbench::images::{decode_depth_png, decode_rgb_png};
 use crate::data::samples::FINGER_JOINT_MAX;
 use crate::data::{CameraView, DataError, FileMap, Observation, PointCloud};
@@ -26,8 +27,8 @@ use crate::geometry::{Pose, Quaternion, SceneBounds};
 /// The name of a scan's one camera view.
 pub const SCAN_CAMERA: &str = "scan";
 
-/// Reads the scan of the colour PNG `rgb`, the depth PNG `depth` and the camera JSON `camera` (paths in
-/// `files`).
+/// Reads the scan of the colour image `rgb` (PNG, or JPEG when its name ends in `.jpg` / `.jpeg`), the
+/// depth PNG `depth` and the camera JSON `camera` (paths in `files`).
 pub fn import_rgbd(
     files: &FileMap,
     rgb: &str,
@@ -38,7 +39,12 @@ pub fn import_rgbd(
     let scan = parse_camera_json(files.require(camera)?, &camera_file)?;
     let (width, height) = (scan.camera.width, scan.camera.height);
     let rgb_file = files.display(rgb);
-    let colour = decode_rgb_png(files.require(rgb)?, &rgb_file, None)?;
+    let lower = rgb.to_ascii_lowercase();
+    let colour = if lower.ends_with(".jpg") || lower.ends_with(".jpeg") {
+        decode_rgb_jpeg(files.require(rgb)?, &rgb_file)?
+    } else {
+        decode_rgb_png(files.require(rgb)?, &rgb_file, None)?
+    };
     if (colour.width, colour.height) != (width, height) {
         return Err(DataError::SizeMismatch {
             file: rgb_file,
@@ -192,6 +198,16 @@ mod tests {
         let obs = import_rgbd(&files, "color.png", "depth.png", "camera.json").unwrap();
         assert_eq!(obs.cameras[0].depth.metres, vec![3.0; 16]);
         assert_eq!((obs.cameras[0].near, obs.cameras[0].far), (1.0, 3.0));
+    }
+
+    #[test]
+    fn a_jpeg_colour_image_reads_like_a_png() {
+        let mut files = scan(encode_grey16(4, 4, &[1000; 16]), CAMERA);
+        files.insert("color.jpg", include_bytes!("testdata/colour_4x4.jpg").to_vec());
+        let obs = import_rgbd(&files, "color.jpg", "depth.png", "camera.json").unwrap();
+        let from_png = import_rgbd(&files, "color.png", "depth.png", "camera.json").unwrap();
+        assert_eq!(obs.cameras[0].depth, from_png.cameras[0].depth);
+        assert!(obs.cameras[0].rgb.data.chunks_exact(3).all(|p| p[0] > 190 && p[1] < 50));
     }
 
     #[test]
