@@ -45,7 +45,7 @@ mod tests {
 
     #[test]
     fn some_outputs_equal_the_slice_of_all_outputs() {
-        let device = Device::flex().autodiff();
+        let device = Device::flex();
         device.seed(3);
         let block = DenseBlock::new(16, 220, Activation::Identity, &device);
         let x = Tensor::<3>::random([8, 1024, 16], burn::tensor::Distribution::Default, &device);
