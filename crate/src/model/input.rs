@@ -30,6 +30,24 @@ fn expect_len(field: &str, got: usize, expected: usize, shape: &str) -> Result<(
     }
 }
 
+/// A batch's flat row-major arrays.
+///
+/// # Shapes
+/// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: `[B, S, N]`.
+#[derive(Clone, Copy, Debug)]
+pub struct BatchArrays<'a> {
+    /// Clouds in the batch (`B`).
+    pub batch: usize,
+    /// Positions, normalized units.
+    pub xyz: &'a [f32],
+    /// Colours in `[-1, 1]`.
+    pub rgb: &'a [f32],
+    /// Proprioception.
+    pub proprio: &'a [f32],
+    /// Semantic features, for a network with the semantic branch.
+    pub semantic: Option<&'a [f32]>,
+}
+
 impl NetworkInput {
     /// Builds the input from flat row-major arrays, and plans FPS / ball query / 3-NN from `xyz`.
     /// A network with a semantic slot needs `semantic`; one without refuses it.
@@ -45,8 +63,10 @@ impl NetworkInput {
         semantic: Option<&[f32]>,
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let plans = Self::plans(config, batch, xyz)?;
-        Self::with_plans(config, batch, xyz, rgb, proprio, semantic, &plans, device)
+        let n = points_per_cloud(config, batch, xyz)?;
+        let plans = plan_clouds(config, xyz, n);
+        let arrays = BatchArrays { batch, xyz, rgb, proprio, semantic };
+        Self::from_planned(config, &arrays, n, &plans, device)
     }
 
     /// The index plans of a batch's clouds: plain CPU work, no device, so training builds the next
@@ -60,32 +80,33 @@ impl NetworkInput {
         xyz: &[f32],
     ) -> Result<Vec<CloudPlan>, ModelError> {
         let n = points_per_cloud(config, batch, xyz)?;
-        Ok(xyz
-            .chunks_exact(3 * n)
-            .map(|c| {
-                let cloud: Vec<Point> = c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
-                CloudPlan::new(&config.backbone, &cloud, !config.ablation.no_decoder)
-            })
-            .collect())
+        Ok(plan_clouds(config, xyz, n))
     }
 
     /// [`Self::from_arrays`] with the plans already made by [`Self::plans`] from the same `xyz`.
     ///
     /// # Shapes
-    /// As [`Self::from_arrays`]; `plans: [B]`.
-    #[allow(clippy::too_many_arguments)]
+    /// As [`BatchArrays`]; `plans: [B]`.
     pub fn with_plans(
         config: &SgrV2Config,
-        batch: usize,
-        xyz: &[f32],
-        rgb: &[f32],
-        proprio: &[f32],
-        semantic: Option<&[f32]>,
+        arrays: &BatchArrays<'_>,
         plans: &[CloudPlan],
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let n = points_per_cloud(config, batch, xyz)?;
-        expect_len("plans", plans.len(), batch, "[B]")?;
+        let n = points_per_cloud(config, arrays.batch, arrays.xyz)?;
+        expect_len("plans", plans.len(), arrays.batch, "[B]")?;
+        Self::from_planned(config, arrays, n, plans, device)
+    }
+
+    /// The tensors, once `xyz` (`n` points per cloud) and the plans are known to be right.
+    fn from_planned(
+        config: &SgrV2Config,
+        arrays: &BatchArrays<'_>,
+        n: usize,
+        plans: &[CloudPlan],
+        device: &Device,
+    ) -> Result<Self, ModelError> {
+        let BatchArrays { batch, xyz, rgb, proprio, semantic } = *arrays;
         expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
         expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
         for (field, values) in [("rgb", rgb), ("proprio", proprio)] {
@@ -111,6 +132,16 @@ impl NetworkInput {
             plan: BatchPlan::new(plans, config.backbone.nsample, device),
         })
     }
+}
+
+/// The plan of every cloud of a batch's flat `xyz` (`n` points each).
+fn plan_clouds(config: &SgrV2Config, xyz: &[f32], n: usize) -> Vec<CloudPlan> {
+    xyz.chunks_exact(3 * n)
+        .map(|c| {
+            let cloud: Vec<Point> = c.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+            CloudPlan::new(&config.backbone, &cloud, !config.ablation.no_decoder)
+        })
+        .collect()
 }
 
 /// Points per cloud of a batch's flat `xyz`, refusing a shape, a count or a value the network cannot

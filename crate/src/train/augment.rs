@@ -176,13 +176,9 @@ mod tests {
         assert!(moved.rotation.angle_to(&a.rotation) > 0.49);
     }
 
-    /// A gripper pointing down at `yaw` degrees (the suite's `top_down`).
+    /// A gripper pointing down at `yaw` degrees (the suite's experts' grasp).
     fn down(yaw: f64) -> Quaternion {
-        Quaternion::from_euler_xyz([
-            std::f64::consts::PI,
-            0.0,
-            std::f64::consts::PI + yaw.to_radians(),
-        ])
+        crate::sim::tasks::top_down(yaw.to_radians())
     }
 
     #[test]

@@ -15,7 +15,7 @@ use super::run_folder::{
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
 use crate::model::weights::load_weights_file;
-use crate::model::{ModelError, NetworkInput};
+use crate::model::{BatchArrays, ModelError, NetworkInput};
 use crate::policy::{Policy, PolicyConfig};
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -80,16 +80,9 @@ fn batch_tensors(
     let b = examples.len();
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
-    let input = NetworkInput::with_plans(
-        &policy.network,
-        b,
-        &batch.xyz,
-        &rgb,
-        &proprio,
-        None,
-        &batch.plans,
-        device,
-    )?;
+    let arrays =
+        BatchArrays { batch: b, xyz: &batch.xyz, rgb: &rgb, proprio: &proprio, semantic: None };
+    let input = NetworkInput::with_plans(&policy.network, &arrays, &batch.plans, device)?;
     let ints = |v: Vec<i32>, shape: Vec<usize>| TensorData::new(v, shape);
     let targets = Targets {
         translation: Tensor::from_data(
@@ -186,11 +179,10 @@ pub fn train_on(
         let mut model = model;
         // One batch ahead: the builder blocks until the step before has taken its batch.
         let (sender, batches) = std::sync::mpsc::sync_channel::<Result<Batch, TrainError>>(1);
-        let mut builder_rng = rng.clone();
         let sampling = &sampling;
         scope.spawn(move || {
             for _ in start..config.steps {
-                let batch = draw_batch(config, set, sampling, &mut builder_rng);
+                let batch = draw_batch(config, set, sampling, &mut rng);
                 let failed = batch.is_err();
                 // A closed channel means the loop below has stopped (an error): stop too.
                 if sender.send(batch).is_err() || failed {

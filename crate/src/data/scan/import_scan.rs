@@ -17,6 +17,7 @@
 //! (`__MACOSX/`, `.DS_Store`, `._*` and other hidden files, `Thumbs.db`, `desktop.ini`) are ignored,
 //! and so are other files beside a recognized cloud or RGB-D scan (a README, say).
 
+use super::jpeg::JPEG_EXTENSIONS;
 use super::pcd::read_pcd;
 use super::ply::read_ply;
 use super::rgbd::{import_rgbd, rgbd_points};
@@ -127,7 +128,7 @@ pub fn import_scan(files: &FileMap) -> Result<Scan, DataError> {
         given.iter().copied().filter(|p| extensions.iter().any(|e| has_extension(p, e))).collect()
     };
     let (clouds, pngs, jsons) = (with(&["ply", "pcd"]), with(&["png"]), with(&["json"]));
-    let jpegs = with(&["jpg", "jpeg"]);
+    let jpegs = with(&JPEG_EXTENSIONS);
     match (clouds.as_slice(), pngs.as_slice(), jpegs.as_slice(), jsons.as_slice()) {
         ([path], [], [], []) => {
             let file = files.display(path);
@@ -172,7 +173,8 @@ fn file_name(path: &str) -> &str {
     path.rsplit('/').next().unwrap_or(path)
 }
 
-fn has_extension(path: &str, extension: &str) -> bool {
+/// Whether the file name of `path` ends in `.extension` (any case).
+pub(super) fn has_extension(path: &str, extension: &str) -> bool {
     file_name(path)
         .rsplit_once('.')
         .is_some_and(|(stem, ext)| !stem.is_empty() && ext.eq_ignore_ascii_case(extension))

@@ -7,6 +7,9 @@ use zune_jpeg::zune_core::bytestream::ZCursor;
 use zune_jpeg::zune_core::colorspace::ColorSpace;
 use zune_jpeg::zune_core::options::DecoderOptions;
 
+/// The file extensions of a JPEG (compared without regard to case).
+pub const JPEG_EXTENSIONS: [&str; 2] = ["jpg", "jpeg"];
+
 /// The largest side accepted (a declared size beyond it is refused before any allocation).
 const MAX_SIDE: usize = 16_384;
 

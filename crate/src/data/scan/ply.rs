@@ -130,23 +130,21 @@ fn non_numbers_as_overflow(bytes: &[u8]) -> Cow<'_, [u8]> {
     }
     let mut out = Vec::with_capacity(bytes.len());
     out.extend_from_slice(header);
-    let mut rest = payload;
-    while !rest.is_empty() {
-        let word = rest.iter().position(|b| b.is_ascii_whitespace()).unwrap_or(rest.len());
-        let (token, tail) = rest.split_at(word.max(1).min(rest.len()));
-        let (sign, name) = match token.first() {
-            Some(b'-') => (&b"-"[..], &token[1..]),
-            Some(b'+') => (&b""[..], &token[1..]),
+    // Each piece is a token and the one whitespace byte after it (or a lone whitespace byte).
+    for piece in payload.split_inclusive(u8::is_ascii_whitespace) {
+        let token = piece.trim_ascii_end();
+        let (sign, name) = match token.split_first() {
+            Some((b'-', name)) => (&b"-"[..], name),
+            Some((b'+', name)) => (&b""[..], name),
             _ => (&b""[..], token),
         };
-        let named = |w: &str| name.eq_ignore_ascii_case(w.as_bytes());
-        if word > 0 && (named("nan") || named("inf") || named("infinity")) {
+        if ["nan", "inf", "infinity"].iter().any(|w| name.eq_ignore_ascii_case(w.as_bytes())) {
             out.extend_from_slice(sign);
             out.extend_from_slice(b"1e999");
+            out.extend_from_slice(&piece[token.len()..]);
         } else {
-            out.extend_from_slice(token);
+            out.extend_from_slice(piece);
         }
-        rest = tail;
     }
     Cow::Owned(out)
 }

@@ -18,7 +18,8 @@
 //! a scan's points with [`rgbd_points`], which drops them.
 
 use super::camera_json::{ScanDepth, parse_camera_json};
-use super::jpeg::decode_rgb_jpeg;
+use super::import_scan::has_extension;
+use super::jpeg::{JPEG_EXTENSIONS, decode_rgb_jpeg};
 use crate::data::rlbench::images::{decode_depth_png, decode_rgb_png};
 use crate::data::samples::FINGER_JOINT_MAX;
 use crate::data::{CameraView, DataError, FileMap, Observation, PointCloud};
@@ -39,8 +40,7 @@ pub fn import_rgbd(
     let scan = parse_camera_json(files.require(camera)?, &camera_file)?;
     let (width, height) = (scan.camera.width, scan.camera.height);
     let rgb_file = files.display(rgb);
-    let lower = rgb.to_ascii_lowercase();
-    let colour = if lower.ends_with(".jpg") || lower.ends_with(".jpeg") {
+    let colour = if JPEG_EXTENSIONS.iter().any(|e| has_extension(rgb, e)) {
         decode_rgb_jpeg(files.require(rgb)?, &rgb_file)?
     } else {
         decode_rgb_png(files.require(rgb)?, &rgb_file, None)?
