@@ -24,6 +24,7 @@ mod site;
 mod stdout;
 mod study;
 mod train;
+mod yaw_cue;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

@@ -20,6 +20,8 @@ pub enum Study {
     Ablations(AblationArgs),
     /// Closed-loop success against the number of demonstrations.
     Demos(DemoArgs),
+    /// How well an object's yaw can be read from the points on it, per point count (no network).
+    YawCue(crate::yaw_cue::YawCueArgs),
 }
 
 /// Options shared by the studies.
@@ -271,10 +273,14 @@ fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
     writeln!(
         md,
         "\nClosed-loop success (%), mean +- standard deviation over the last {} checkpoints, {} fresh \
-         seeds each; every variant trained with `{}` plus `--ablation`.",
+         seeds each; every variant trained with its task's shipped command plus `--ablation`: {}.",
         c.last,
         c.episodes,
-        shipped_argv("TASK", Path::new("RUN")).join(" ")
+        args.tasks
+            .iter()
+            .map(|t| format!("`{}`", shipped_argv(t, Path::new("RUN")).join(" ")))
+            .collect::<Vec<_>>()
+            .join(", ")
     )?;
     write_outputs(c, &md, &cells)
 }
@@ -330,7 +336,11 @@ fn demos(args: &DemoArgs) -> anyhow::Result<()> {
             .collect(),
     };
     let series = [Series { name: "closed-loop success".into(), points }, band(1.0), band(-1.0)];
-    let title = format!("{}: success against demonstrations (tiny, 1,500 steps)", args.task);
+    let title = format!(
+        "{}: success against demonstrations (tiny, {} steps)",
+        args.task,
+        crate::train::shipped_steps(&args.task)
+    );
     write_outputs(c, &md, &cells)?;
     let svg = c.out.with_extension("svg");
     std::fs::write(&svg, line_chart(&title, "demonstrations", "success (%)", &series, false))
@@ -343,5 +353,6 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
     match study {
         Study::Ablations(args) => ablations(args),
         Study::Demos(args) => demos(args),
+        Study::YawCue(args) => crate::yaw_cue::yaw_cue(args),
     }
 }

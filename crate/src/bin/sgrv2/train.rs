@@ -104,13 +104,23 @@ pub struct Args {
     backend: BackendArg,
 }
 
+/// Optimizer steps of a suite task's shipped model (batch 8). A yaw that is the same in every scene
+/// (reach_target, push_button: the `fixed` rule) is learned by step 100; one that must be read from
+/// the scene is learned late (docs/studies/rotation.md, sections 6 and 9), so those tasks get longer.
+// NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
+// these budgets are what two runs side by side finish within a session on these 2-core machines.
+pub fn shipped_steps(task: &str) -> usize {
+    match task {
+        "reach_target" | "push_button" => 1500,
+        _ => 6000,
+    }
+}
+
 /// The settings of the shipped models (`models/<task>/`): `tiny` on 5 demonstrations (seeds 0-4),
-/// 1,500 steps of batch 8 — what these 2-core machines train in about 10 minutes — with a checkpoint
-/// every 60 steps, so that the last 5 span the last fifth of the run as the authors' do (every 800 of
-/// 20,000).
-// NOTE: the authors' 20,000 steps of batch 16 take about 4 hours per task at tiny's speed here;
-// the shipped 1,500 of batch 8 keep their 200 warm-up steps (13 % of the run, theirs 1 %).
+/// [`shipped_steps`] of batch 8, with a checkpoint every 25th of the run, so that the last 5 span the
+/// last fifth of it as the authors' do (every 800 of 20,000); the authors' 200 warm-up steps.
 pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
+    let steps = shipped_steps(task);
     Args {
         task: Some(task.into()),
         data: None,
@@ -118,11 +128,11 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         demo_seed: 0,
         preset: "tiny".into(),
         ablation: Ablation::None,
-        steps: Some(1500),
+        steps: Some(steps),
         batch: Some(8),
         lr: None,
         warmup: None,
-        checkpoint_every: Some(60),
+        checkpoint_every: Some(steps / 25),
         points: None,
         seed: 0,
         no_augmentation: false,
@@ -138,8 +148,12 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
 
 /// The arguments of `sgrv2 train` that [`shipped`] stands for.
 pub fn shipped_argv(task: &str, out: &Path) -> Vec<String> {
-    let fixed = "--demos 5 --demo-seed 0 --preset tiny --steps 1500 --batch 8 --checkpoint-every 60 \
-                 --seed 0";
+    let steps = shipped_steps(task);
+    let fixed = format!(
+        "--demos 5 --demo-seed 0 --preset tiny --steps {steps} --batch 8 --checkpoint-every {} \
+         --seed 0",
+        steps / 25
+    );
     let mut argv = vec!["train".to_string(), "--task".into(), task.into()];
     argv.extend(fixed.split_whitespace().map(String::from));
     argv.extend(["--out".into(), out.display().to_string()]);

@@ -20,6 +20,16 @@ pub(crate) fn channel_from_int(v: i64, bits: u32) -> u8 {
     v.clamp(0, 255) as u8
 }
 
+/// The points of a cloud file, and how many of the file's points were dropped because a coordinate
+/// is NaN or infinite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CloudFile {
+    /// The kept points; `pixel` is `(0, index in the file)`.
+    pub cloud: PointCloud,
+    /// Points of the file that were dropped.
+    pub dropped: usize,
+}
+
 /// Collects the points of a file in file order.
 pub(crate) struct CloudBuilder {
     cloud: PointCloud,
@@ -50,11 +60,12 @@ impl CloudBuilder {
     }
 
     /// The cloud, or an error naming `file` when no point is finite.
-    pub(crate) fn finish(self, file: &str) -> Result<PointCloud, DataError> {
+    pub(crate) fn finish(self, file: &str) -> Result<CloudFile, DataError> {
         if self.cloud.is_empty() {
             return Err(DataError::NoPoints { file: file.into(), total: self.total });
         }
-        Ok(self.cloud)
+        let dropped = self.total - self.cloud.len();
+        Ok(CloudFile { cloud: self.cloud, dropped })
     }
 }
 
@@ -81,7 +92,8 @@ mod tests {
         b.push([f64::NAN, 0.0, 0.0], [4, 5, 6]);
         b.push([1e300, 0.0, 0.0], [4, 5, 6]);
         b.push([3.0, 4.0, 5.0], [7, 8, 9]);
-        let cloud = b.finish("a.pcd").unwrap();
+        let CloudFile { cloud, dropped } = b.finish("a.pcd").unwrap();
+        assert_eq!(dropped, 2);
         assert_eq!(cloud.xyz, vec![[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]);
         assert_eq!(cloud.rgb, vec![[1, 2, 3], [7, 8, 9]]);
         assert_eq!(cloud.pixel, vec![(0, 0), (0, 3)]);

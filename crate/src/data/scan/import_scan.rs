@@ -17,6 +17,7 @@
 //! (`__MACOSX/`, `.DS_Store`, `._*` and other hidden files, `Thumbs.db`, `desktop.ini`) are ignored,
 //! and so are other files beside a recognized cloud or RGB-D scan (a README, say).
 
+use super::cloud_file::CloudFile;
 use super::jpeg::JPEG_EXTENSIONS;
 use super::pcd::read_pcd;
 use super::ply::read_ply;
@@ -47,11 +48,14 @@ pub enum Scan {
         file: String,
         /// Its points; `pixel` is `(0, index in the file)`.
         cloud: PointCloud,
+        /// Points of the file dropped because a coordinate is NaN or infinite.
+        dropped: usize,
     },
 }
 
 impl Scan {
-    /// One line for people, e.g. `PLY cloud drop/scan.ply, 12,345 points`.
+    /// One line for people, e.g. `PLY cloud drop/scan.ply, 12,345 points` (and `, 67 without a
+    /// finite position dropped` when the file had such points).
     pub fn summary(&self) -> String {
         match self {
             Self::Episodes(episodes) => {
@@ -81,9 +85,13 @@ impl Scan {
                     .sum();
                 format!("{}, {size}, {} points with depth", obs.label, grouped(readings))
             }
-            Self::Cloud { file, cloud } => {
+            Self::Cloud { file, cloud, dropped } => {
                 let format = file.rsplit('.').next().unwrap_or_default().to_ascii_uppercase();
-                format!("{format} cloud {file}, {} points", grouped(cloud.len()))
+                let dropped = match dropped {
+                    0 => String::new(),
+                    n => format!(", {} without a finite position dropped", grouped(*n)),
+                };
+                format!("{format} cloud {file}, {} points{dropped}", grouped(cloud.len()))
             }
         }
     }
@@ -133,12 +141,12 @@ pub fn import_scan(files: &FileMap) -> Result<Scan, DataError> {
         ([path], [], [], []) => {
             let file = files.display(path);
             let bytes = files.require(path)?;
-            let cloud = if has_extension(path, "ply") {
+            let CloudFile { cloud, dropped } = if has_extension(path, "ply") {
                 read_ply(bytes, &file)?
             } else {
                 read_pcd(bytes, &file)?
             };
-            Ok(Scan::Cloud { file, cloud })
+            Ok(Scan::Cloud { file, cloud, dropped })
         }
         ([], [a, b], [], [camera]) => {
             let (rgb, depth) = colour_and_depth(files, a, b)?;
@@ -294,10 +302,20 @@ mod tests {
     fn a_cloud_file_alone_or_with_system_litter() {
         let files = map(&[("scan.PLY", PLY.as_bytes()), (".DS_Store", b"x"), ("notes.txt", b"hi")]);
         let scan = import_scan(&files).unwrap();
-        let Scan::Cloud { file, cloud } = &scan else { panic!("{scan:?}") };
+        let Scan::Cloud { file, cloud, .. } = &scan else { panic!("{scan:?}") };
         assert_eq!((file.as_str(), cloud.len()), ("drop/scan.PLY", 2));
         assert_eq!(scan.summary(), "PLY cloud drop/scan.PLY, 2 points");
         assert_eq!(scan.cloud().as_ref(), Some(cloud));
+    }
+
+    #[test]
+    fn the_summary_counts_the_points_dropped_for_a_non_finite_position() {
+        let holes = PLY.replace("element vertex 2", "element vertex 3") + "nan 0 0\n";
+        let scan = import_scan(&map(&[("holes.ply", holes.as_bytes())])).unwrap();
+        assert_eq!(
+            scan.summary(),
+            "PLY cloud drop/holes.ply, 2 points, 1 without a finite position dropped"
+        );
     }
 
     #[test]

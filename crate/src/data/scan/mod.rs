@@ -15,7 +15,7 @@ pub mod rgbd;
 pub mod zip_archive;
 
 pub use camera_json::{ScanCamera, ScanDepth, parse_camera_json};
-pub use cloud_file::GREY;
+pub use cloud_file::{CloudFile, GREY};
 pub use fit::{BoundsFit, fit_into_bounds};
 pub use import_scan::{ACCEPTED_SCANS, Scan, import_scan};
 pub use jpeg::decode_rgb_jpeg;

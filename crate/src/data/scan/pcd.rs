@@ -1,5 +1,5 @@
 //! PCD point clouds (the Point Cloud Library's format, v0.7 and the older v0.5 / v0.6 headers) to a
-//! [`PointCloud`].
+//! [`PointCloud`](crate::data::PointCloud).
 //!
 //! The header is text, one keyword a line (`#` lines are comments), ending with `DATA`:
 //! ```text
@@ -34,10 +34,10 @@
 //! reading) are dropped; every kept point's `pixel` is `(0, its index in the file)`, which for an
 //! organized cloud (`HEIGHT` > 1) is its row-major pixel index.
 
-use super::cloud_file::{CloudBuilder, GREY, channel_from_float, channel_from_int};
+use super::cloud_file::{CloudBuilder, CloudFile, GREY, channel_from_float, channel_from_int};
 use super::lzf::lzf_decompress;
 use super::zip_archive::MAX_ZIP_EXPANDED_BYTES;
-use crate::data::{DataError, PointCloud};
+use crate::data::DataError;
 
 /// The longest header accepted, in lines: a real one has about ten.
 const MAX_HEADER_LINES: usize = 64;
@@ -85,7 +85,7 @@ struct Header {
 }
 
 /// Reads a PCD file; `file` names it in errors.
-pub fn read_pcd(bytes: &[u8], file: &str) -> Result<PointCloud, DataError> {
+pub fn read_pcd(bytes: &[u8], file: &str) -> Result<CloudFile, DataError> {
     let error = |reason: String| DataError::Pcd { file: file.into(), reason };
     let header = parse_header(bytes, file)?;
     let find = |names: &[&str]| header.fields.iter().position(|f| names.contains(&f.name.as_str()));
@@ -400,7 +400,7 @@ fn read_ascii(
     xyz: [usize; 3],
     colour: Colour,
     file: &str,
-) -> Result<PointCloud, DataError> {
+) -> Result<CloudFile, DataError> {
     let fields = &header.fields;
     let columns = prefix_sums(fields.iter().map(|f| f.count));
     let width: usize = fields.iter().map(|f| f.count).sum();
@@ -460,6 +460,7 @@ fn read_ascii(
 mod tests {
     use super::super::lzf::lzf_literals;
     use super::*;
+    use crate::data::PointCloud;
 
     fn header(fields: &str, size: &str, ty: &str, points: usize, data: &str) -> String {
         format!(
@@ -493,7 +494,7 @@ mod tests {
         for (p, c) in POINTS {
             text += &format!("{} {} {} {:e}\n", p[0], p[1], p[2], packed(c[0], c[1], c[2]));
         }
-        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap());
+        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap().cloud);
     }
 
     #[test]
@@ -502,13 +503,13 @@ mod tests {
         for (p, c) in POINTS {
             text += &format!("{} {} {} {} {} {}\n", p[0], p[1], p[2], c[0], c[1], c[2]);
         }
-        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap());
+        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap().cloud);
         let mut text = header("x y z rgba", "4 4 4 4", "F F F U", 3, "ascii");
         for (p, c) in POINTS {
             let v = 0xff00_0000u32 | u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2]);
             text += &format!("{} {} {} {v}\n", p[0], p[1], p[2]);
         }
-        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap());
+        check(&read_pcd(text.as_bytes(), "a.pcd").unwrap().cloud);
     }
 
     /// Binary records: x y z as f32, a 2-byte padding field, normals (count 3) and packed rgb.
@@ -534,7 +535,7 @@ mod tests {
         let (text, records) = binary_records();
         let mut bytes = format!("{text}DATA binary\n").into_bytes();
         bytes.extend(records.concat());
-        check(&read_pcd(&bytes, "b.pcd").unwrap());
+        check(&read_pcd(&bytes, "b.pcd").unwrap().cloud);
         let err = read_pcd(&bytes[..bytes.len() - 1], "b.pcd").unwrap_err();
         assert!(
             err.to_string().contains("3 points of 30 bytes need more than the 89 bytes"),
@@ -560,7 +561,7 @@ mod tests {
         bytes.extend((lzf.len() as u32).to_le_bytes());
         bytes.extend((columns.len() as u32).to_le_bytes());
         bytes.extend(&lzf);
-        check(&read_pcd(&bytes, "c.pcd").unwrap());
+        check(&read_pcd(&bytes, "c.pcd").unwrap().cloud);
         // A wrong uncompressed size is an error, not a misread.
         let at = text.len() + "DATA binary_compressed\n".len() + 4;
         bytes[at] += 1;
@@ -574,7 +575,7 @@ mod tests {
         bytes.extend(1.5f64.to_le_bytes());
         bytes.extend((-3i16).to_le_bytes());
         bytes.push(7);
-        let cloud = read_pcd(&bytes, "d.pcd").unwrap();
+        let cloud = read_pcd(&bytes, "d.pcd").unwrap().cloud;
         assert_eq!(cloud.xyz, vec![[1.5, -3.0, 7.0]]);
         assert_eq!(cloud.rgb, vec![[GREY; 3]]);
     }

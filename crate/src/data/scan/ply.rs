@@ -1,5 +1,5 @@
 //! PLY point clouds (Stanford polygon files, as Open3D, MeshLab, CloudCompare and most scanners write
-//! them) to a [`PointCloud`], with the `ply-rs-bw` parser.
+//! them) to a [`PointCloud`](crate::data::PointCloud), with the `ply-rs-bw` parser.
 //!
 //! Accepted:
 //! - `format ascii 1.0`, `format binary_little_endian 1.0` and `format binary_big_endian 1.0`;
@@ -17,8 +17,8 @@
 //! ascii file the words `nan` and `inf` (any case, signed, `infinity` too) are read as an overflowing
 //! number, because the parser's grammar has no words, so those vertices are dropped the same way.
 
-use super::cloud_file::{CloudBuilder, GREY, channel_from_float, channel_from_int};
-use crate::data::{DataError, PointCloud};
+use super::cloud_file::{CloudBuilder, CloudFile, GREY, channel_from_float, channel_from_int};
+use crate::data::DataError;
 use ply_rs_bw::parser::{Parser, Reader};
 use ply_rs_bw::ply::{PropertyAccess, PropertyAccessResult, PropertyType};
 use std::borrow::Cow;
@@ -150,7 +150,7 @@ fn non_numbers_as_overflow(bytes: &[u8]) -> Cow<'_, [u8]> {
 }
 
 /// Reads a PLY file's vertices; `file` names it in errors.
-pub fn read_ply(bytes: &[u8], file: &str) -> Result<PointCloud, DataError> {
+pub fn read_ply(bytes: &[u8], file: &str) -> Result<CloudFile, DataError> {
     let bytes = non_numbers_as_overflow(bytes);
     let bytes: &[u8] = &bytes;
     let ply_error =
@@ -221,7 +221,9 @@ mod tests {
         let head = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
             property double z\nend_header\n";
         let body = "1 2 3\nnan 0 0\n0 -INF 0\n4 5 +Infinity\n";
-        let cloud = read_ply(format!("{head}{body}").as_bytes(), "holes.ply").unwrap();
+        let CloudFile { cloud, dropped } =
+            read_ply(format!("{head}{body}").as_bytes(), "holes.ply").unwrap();
+        assert_eq!(dropped, 3);
         assert_eq!(cloud.xyz, vec![[1.0, 2.0, 3.0]]);
         assert_eq!(cloud.pixel, vec![(0, 0)]);
         let err =
@@ -234,13 +236,13 @@ mod tests {
 
     #[test]
     fn ascii_with_colours_normals_and_faces() {
-        let cloud = read_ply(ASCII.as_bytes(), "scan.ply").unwrap();
+        let cloud = read_ply(ASCII.as_bytes(), "scan.ply").unwrap().cloud;
         assert_eq!(cloud.xyz, vec![[0.0, 0.0, 0.0], [0.5, -1.25, 2.0]]);
         assert_eq!(cloud.rgb, vec![[255, 0, 0], [0, 255, 0]]);
         assert_eq!(cloud.pixel, vec![(0, 0), (0, 1)]);
         // Windows line ends read the same.
         let crlf = ASCII.replace('\n', "\r\n");
-        assert_eq!(read_ply(crlf.as_bytes(), "scan.ply").unwrap(), cloud);
+        assert_eq!(read_ply(crlf.as_bytes(), "scan.ply").unwrap().cloud, cloud);
     }
 
     /// A binary PLY: faces first, then vertices of double `x y z` (the middle one NaN) and float
@@ -275,7 +277,7 @@ mod tests {
     #[test]
     fn binary_both_endians_with_faces_first() {
         for big_endian in [false, true] {
-            let cloud = read_ply(&binary(big_endian), "b.ply").unwrap();
+            let cloud = read_ply(&binary(big_endian), "b.ply").unwrap().cloud;
             assert_eq!(cloud.xyz, vec![[1.5, 2.0, -3.0], [0.1, 0.2, 0.3]], "{big_endian}");
             assert_eq!(cloud.rgb, vec![[255, 128, 0], [0, 0, 255]]);
             // The NaN vertex is dropped; indices are the file's.
@@ -287,7 +289,7 @@ mod tests {
     fn no_colour_is_grey_and_integer_coordinates_are_read() {
         let ply = "ply\nformat ascii 1.0\nelement vertex 2\nproperty int x\nproperty short y\n\
                    property uchar z\nend_header\n1 -2 3\n4 5 6\n";
-        let cloud = read_ply(ply.as_bytes(), "i.ply").unwrap();
+        let cloud = read_ply(ply.as_bytes(), "i.ply").unwrap().cloud;
         assert_eq!(cloud.xyz, vec![[1.0, -2.0, 3.0], [4.0, 5.0, 6.0]]);
         assert_eq!(cloud.rgb, vec![[GREY; 3]; 2]);
     }
