@@ -15,11 +15,12 @@ export class Status {
     $('status').dataset.status = status;
   }
 
-  // A `BackendInfo` reply: the backend in use, and why WebGPU is not, when it was tried.
+  // A `BackendInfo` reply: the backend in use, and why WebGPU is not, when it was tried or passed over.
   showBackend(info) {
     this.api.backend = info.backend;
     $('backend-select').value = info.backend;
-    $('backend').textContent = info.backend === 'webgpu' ? 'WebGPU' : `CPU${info.webgpuError ? ` (no WebGPU: ${info.webgpuError})` : ''}`;
+    const why = info.cpuReason ?? (info.webgpuError ? `no WebGPU: ${info.webgpuError}` : null);
+    $('backend').textContent = info.backend === 'webgpu' ? 'WebGPU' : `CPU${why ? ` (${why})` : ''}`;
   }
 
   showError(error) {

@@ -111,9 +111,9 @@ pub enum Request {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BackendPreference {
-    /// WebGPU when the browser gives an adapter, else the CPU.
+    /// WebGPU when the browser gives a hardware adapter, else the CPU.
     Auto,
-    /// The same, but the reply says why when it falls back.
+    /// WebGPU on any adapter, software ones too; the reply says why when it falls back.
     Webgpu,
     /// burn's flex CPU backend.
     Cpu,
@@ -167,6 +167,8 @@ pub struct BackendInfo {
     pub webgpu_available: bool,
     /// Why WebGPU is not available, when it was tried.
     pub webgpu_error: Option<String>,
+    /// Why `auto` chose the CPU although WebGPU can be chosen (a software adapter).
+    pub cpu_reason: Option<String>,
 }
 
 /// A loaded model.

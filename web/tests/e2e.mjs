@@ -3,7 +3,7 @@
 // a dropped PLY (outside the workspace: fitted), a real RLBench episode zipped at test time from
 // ../shared/rlbench, a garbage file's error and recovery, the closed loop and the evaluator, no
 // request leaving the site — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
-// within 1e-3. Screenshots and the measured figures go to web/e2e-output/.
+// within 1e-3 and `auto` passing over a software adapter for the CPU. Screenshots and the measured figures go to web/e2e-output/.
 //
 //   node --test web/tests/e2e.mjs        (after scripts/build-site.sh)
 import { test, before, after } from 'node:test';
@@ -222,6 +222,31 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
     assert.deepEqual(outside, [], 'no request leaves the site');
     assert.deepEqual(errors.filter((e) => !e.includes('garbage.bin')), [], 'no other console errors');
+  } finally {
+    await browser.close();
+  }
+});
+
+test('auto passes over a software WebGPU adapter for the CPU, says why, and the selector still switches', async (t) => {
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: [...ARGS, '--enable-unsafe-webgpu'] });
+  try {
+    const { page } = await open(browser, '');
+    const adapter = await page.evaluate(async () => {
+      const a = await navigator.gpu?.requestAdapter();
+      return a ? `${a.info?.vendor ?? ''} ${a.info?.architecture ?? ''} ${a.info?.description ?? ''}`.toLowerCase() : null;
+    });
+    if (!adapter || !/swiftshader|llvmpipe|lavapipe/.test(adapter)) {
+      t.skip(`the adapter here is not a known software one: ${adapter}`);
+      return;
+    }
+    assert.equal(await page.evaluate(() => window.sgrv2.backend), 'cpu');
+    const header = await page.locator('#backend').textContent();
+    assert.match(header, /^CPU \(the WebGPU adapter is a software one \(.*(swiftshader|llvmpipe|lavapipe).*\), slower than the CPU backend\)$/i, header);
+    figures.autoFirstPredictionMs = Math.round(await page.evaluate(() => window.sgrv2.firstPredictionMs));
+    await page.evaluate(() => window.sgrv2.setBackend('webgpu'));
+    assert.equal(await page.evaluate(() => window.sgrv2.backend), 'webgpu');
+    assert.equal(await page.locator('#backend').textContent(), 'WebGPU');
+    assert.equal(await page.locator('#backend-select').inputValue(), 'webgpu');
   } finally {
     await browser.close();
   }
