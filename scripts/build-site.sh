@@ -3,7 +3,8 @@
 #   pkg/        the wasm (wasm-pack, release, then npm binaryen's wasm-opt -O1) and its JS glue
 #   data/       every shipped model, one sample episode per task (zip), manifest.json (`sgrv2 site`)
 #   *.html/js/css from web/site, and a .gz beside each compressible file for servers that use them.
-# Installs what it needs on a fresh machine (scripts/install-tools.sh, npm packages in web/).
+# Installs what it needs on a fresh machine (scripts/install-tools.sh --site, npm packages in web/).
+# The tests (scripts/test-all.sh) and the Pages workflow (.github/workflows/pages.yml) both build with it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -13,7 +14,7 @@ start=$SECONDS
 step() { printf '\n=== site: %s (at %ds)\n' "$1" "$((SECONDS - start))"; }
 
 step "tools"
-"$root/scripts/install-tools.sh"
+"$root/scripts/install-tools.sh" --site
 if [ ! -x web/node_modules/.bin/wasm-opt ] || [ web/package-lock.json -nt web/node_modules/.package-lock.json ]; then
   (cd web && npm ci --no-audit --no-fund)
 fi

@@ -3,7 +3,10 @@
 # chromium-driver (headless browser tests), a C toolchain, Node and npm, mesa-vulkan-drivers when the native wgpu
 # test is asked for, rustfmt and clippy, the wasm32 target, wasm-pack, and wasm-bindgen-cli at the
 # exact version of the wasm-bindgen crate in Cargo.lock (wasm-pack would otherwise try GitHub).
+# `--site`: only what scripts/build-site.sh needs (no browser), as on the Pages workflow's runner.
 set -euo pipefail
+site_only=
+if [ "${1:-}" = "--site" ]; then site_only=1; fi
 cd "$(dirname "$0")/.."
 export PATH="${CARGO_HOME:-${HOME:-/root}/.cargo}/bin:$PATH"
 
@@ -12,8 +15,10 @@ as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 # Chromium and its driver for the browser tests; a C toolchain for crates that build C; Mesa's
 # Vulkan drivers (lavapipe) for native wgpu, when its test is asked for (SGRV2_TEST_WGPU).
 packages=()
-command -v chromium >/dev/null || packages+=(chromium)
-command -v chromedriver >/dev/null || packages+=(chromium-driver)
+if [ -z "$site_only" ]; then
+  command -v chromium >/dev/null || packages+=(chromium)
+  command -v chromedriver >/dev/null || packages+=(chromium-driver)
+fi
 command -v cc >/dev/null || packages+=(build-essential pkg-config)
 # Node and npm: the demo site's server, wasm-opt (npm's binaryen) and the end-to-end test (playwright-core).
 command -v node >/dev/null || packages+=(nodejs)
@@ -53,4 +58,6 @@ if ! wasm-bindgen --version 2>/dev/null | grep -q " $bindgen_version\$"; then
   # Without --locked: the locked build fails on a webpki-roots pin (reference/toolchain.md).
   cargo install wasm-bindgen-cli --version "$bindgen_version"
 fi
-echo "tools: $(chromium --version), $(wasm-pack --version), $(wasm-bindgen --version)"
+browser=
+if [ -z "$site_only" ]; then browser="$(chromium --version), "; fi
+echo "tools: $browser$(wasm-pack --version), $(wasm-bindgen --version)"

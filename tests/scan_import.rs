@@ -6,7 +6,8 @@
 use serde_json::json;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{
-    Episode, FileMap, Observation, PointCloud, Scan, fit_into_bounds, import_scan, zip_file_map,
+    Episode, FileMap, FitMode, Observation, PointCloud, Scan, fit_into_bounds, import_scan,
+    zip_file_map,
 };
 use sgrv2::geometry::SceneBounds;
 use sgrv2_tests::rlbench_episode;
@@ -136,7 +137,13 @@ fn a_real_cloud_as_ply_and_pcd_far_from_the_workspace_is_fitted_back() {
     let episode = import_episode_dir(&rlbench_episode(0)).unwrap();
     let bounds = SceneBounds::RLBENCH;
     let real = episode.frames[0].point_cloud(&bounds).unwrap();
-    assert_eq!(fit_into_bounds(&real.xyz, &bounds), None, "the real cloud is in the workspace");
+    for mode in [FitMode::Level, FitMode::Move] {
+        assert_eq!(
+            fit_into_bounds(&real.xyz, &bounds, mode),
+            None,
+            "the real cloud is in the workspace"
+        );
+    }
     // A scan in its own frame: 10 m away along x.
     let mut away = real.clone();
     away.xyz.iter_mut().for_each(|p| p[0] += 10.0);
@@ -152,8 +159,15 @@ fn a_real_cloud_as_ply_and_pcd_far_from_the_workspace_is_fitted_back() {
         );
         let mut cloud = scan.cloud().unwrap();
         assert_eq!((&cloud.xyz, &cloud.rgb), (&away.xyz, &away.rgb), "{name}");
-        let fit = fit_into_bounds(&cloud.xyz, &bounds).unwrap();
-        assert!((fit.offset[0] + 10.0).abs() < 0.6, "{name}: {fit}");
+        let moved = fit_into_bounds(&cloud.xyz, &bounds, FitMode::Move).unwrap();
+        assert!((moved.transform.position[0] + 10.0).abs() < 0.6, "{name}: {moved}");
+        // Levelled, the real table is found level already (turned under a degree) and stays at
+        // RLBench's table height.
+        let fit = fit_into_bounds(&cloud.xyz, &bounds, FitMode::Level).unwrap();
+        let levelled = fit.levelled.unwrap_or_else(|| panic!("{name}: no table found: {fit}"));
+        assert!(levelled.degrees < 1.0 && levelled.inliers * 5 > cloud.len(), "{name}: {fit}");
+        let offset = fit.transform.position;
+        assert!((offset[0] + 10.0).abs() < 0.6 && offset[2].abs() < 0.01, "{name}: {fit}");
         fit.apply(&mut cloud.xyz);
         let inside = cloud.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
         assert!(

@@ -194,3 +194,38 @@ fn the_wrist_camera_rides_on_the_gripper() {
     assert_ne!(first.cameras[3].camera.extrinsics, last.cameras[3].camera.extrinsics);
     assert_eq!(first.cameras[0].camera.extrinsics, last.cameras[0].camera.extrinsics);
 }
+
+#[test]
+fn a_timeline_import_decodes_only_the_frames_the_timeline_predicts_from() {
+    use sgrv2::data::rlbench::{EpisodeImages, import_episode_with};
+    use sgrv2::data::{DataError, training_samples};
+    let demo = demonstrate(task_by_name("stack_blocks").unwrap(), 3).unwrap();
+    let mut files = episode_files(&demo.episode).unwrap();
+    files.origin = "suite/stack_blocks/variation0/episodes/episode0".into();
+    let at = find_episodes(&files).into_iter().next().unwrap();
+    let all = import_episode(&files, &at).unwrap();
+    let timeline = import_episode_with(&files, &at, EpisodeImages::Timeline).unwrap();
+    let keyframes = discover_keyframes(&all);
+    assert_eq!(discover_keyframes(&timeline), keyframes);
+    let starts: Vec<usize> =
+        training_samples(&all, &keyframes, None).iter().map(|s| s.frame).collect();
+    assert!(starts.len() >= 3 && starts[0] == 0, "{starts:?} of {} frames", all.frames.len());
+    for (t, (a, b)) in all.frames.iter().zip(&timeline.frames).enumerate() {
+        if starts.contains(&t) {
+            assert_eq!(a, b, "frame {t} is decoded as a full import decodes it");
+        } else {
+            assert!(b.cameras.is_empty(), "frame {t} is not decoded");
+            assert_eq!(
+                (a.gripper_pose, &a.joint_velocities),
+                (b.gripper_pose, &b.joint_velocities)
+            );
+            let err = b.point_cloud(&SceneBounds::RLBENCH).unwrap_err();
+            assert!(matches!(err, DataError::NoImages { .. }), "{err}");
+            assert!(err.to_string().ends_with(&format!("frame {t}: its camera images were not decoded (only the keyframe timeline's were)")), "{err}");
+        }
+    }
+    assert_eq!(
+        training_samples(&timeline, &keyframes, None),
+        training_samples(&all, &keyframes, None)
+    );
+}

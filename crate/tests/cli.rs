@@ -151,6 +151,135 @@ fn predict_runs_a_model_folder_on_a_real_episode() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// An ASCII PLY of a 40 x 40 cm table with a 5 cm box on it, pitched by 35 degrees, 2 m in front
+/// of a depth camera in the camera's frame (z forward): it misses the workspace and must be levelled.
+fn tilted_table_ply() -> String {
+    let a = 35f64.to_radians();
+    // u along x, v up the pitched table, h off it towards the camera.
+    let at =
+        |u: f64, v: f64, h: f64| [u, v * a.cos() + h * a.sin(), 2.0 + v * a.sin() - h * a.cos()];
+    let mut points: Vec<[f64; 3]> = (0..1600)
+        .map(|i| at((i % 40) as f64 * 0.01 - 0.2, (i / 40) as f64 * 0.01 - 0.2, 0.0))
+        .collect();
+    points.extend((0..100).map(|i| at((i % 10) as f64 * 0.005, (i / 10) as f64 * 0.005, 0.05)));
+    let body: String =
+        points.iter().map(|p| format!("{} {} {} 200 40 40\n", p[0], p[1], p[2])).collect();
+    format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+         property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
+         end_header\n{body}",
+        points.len()
+    )
+}
+
+#[test]
+fn predict_takes_what_the_page_takes_and_levels_a_scan_as_the_page_does() {
+    use burn::prelude::*;
+    use sgrv2::data::rlbench::writer::{encode_depth_24, encode_rgb_png};
+    use sgrv2::data::{FileMap, zip_file_map};
+    use sgrv2::model::SgrV2Config;
+    use sgrv2::policy::{Policy, PolicyConfig};
+    let dir = std::env::temp_dir().join(format!("sgrv2-cli-scan-{}", std::process::id()));
+    let model = dir.join("model");
+    Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &Device::flex())
+        .unwrap()
+        .save_dir(&model)
+        .unwrap();
+    let ply = dir.join("table.ply");
+    std::fs::write(&ply, tilted_table_ply()).unwrap();
+    let predict = |input: &std::path::Path, extra: &[&str]| {
+        let mut argv = vec!["predict", "--model", model.to_str().unwrap(), input.to_str().unwrap()];
+        argv.extend(extra);
+        let out = sgrv2(&argv);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        out.stdout
+    };
+    let v: serde_json::Value = serde_json::from_slice(&predict(&ply, &["--json"])).unwrap();
+    assert_eq!(v["points_in_bounds"], 0);
+    let levelled = &v["fit"]["levelled"];
+    assert!(levelled["inliers"].as_u64().unwrap() >= 1600, "{}", v["fit"]);
+    // The table faced the camera, pitched 35 degrees: levelling turns it by 180 - 35.
+    assert!((levelled["degrees"].as_f64().unwrap() - 145.0).abs() < 1.0, "{}", v["fit"]);
+    assert!(v["fit_summary"].as_str().unwrap().starts_with("levelled onto the table"));
+    let (world, scan) = (&v["prediction"]["action"]["position"], &v["in_scan_frame"]["position"]);
+    let far: f64 =
+        (0..3).map(|i| (world[i].as_f64().unwrap() - scan[i].as_f64().unwrap()).abs()).sum();
+    assert!(far > 0.5, "the scan frame is another frame: {world} vs {scan}");
+    let text = String::from_utf8(predict(&ply, &["--fit", "move"])).unwrap();
+    assert!(text.contains("fit        moved by") && text.contains("scan frame"), "{text}");
+    // Left in the camera's frame, it misses the workspace: a clear error.
+    let out = sgrv2(&[
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        ply.to_str().unwrap(),
+        "--fit",
+        "off",
+    ]);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        !out.status.success()
+            && err.contains("table.ply, 1,700 points: no points inside the scene bounds"),
+        "{err}"
+    );
+    // An RGB-D scan as three files: a floor 1.6 m from a camera pitched towards it (its normal
+    // (0, 0.6, 0.8) in the camera's frame), no camera pose. Nothing stands on it, so its normal is
+    // taken to the camera's side, and levelling turns it by acos(-0.8) = 143.1 degrees.
+    let (w, h) = (64u32, 48u32);
+    let depth: Vec<f32> = (0..w * h)
+        .map(|i| {
+            let y = (f64::from(i / w) - 24.0) / 50.0;
+            (1.6 / (0.6 * y + 0.8)) as f32
+        })
+        .collect();
+    let rgbd = [
+        ("color.png", encode_rgb_png(w, h, &vec![128; (w * h * 3) as usize], "color.png").unwrap()),
+        (
+            "depth.png",
+            encode_rgb_png(w, h, &encode_depth_24(&depth, 0.5, 4.0), "depth.png").unwrap(),
+        ),
+        (
+            "camera.json",
+            br#"{"width": 64, "height": 48, "intrinsics": [[50, 0, 32], [0, 50, 24], [0, 0, 1]],
+                "depth_encoding": "rlbench", "near": 0.5, "far": 4.0}"#
+                .to_vec(),
+        ),
+    ]
+    .map(|(name, bytes)| {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).unwrap();
+        path
+    });
+    let mut argv = vec!["predict", "--model", model.to_str().unwrap(), "--json"];
+    argv.extend(rgbd.iter().map(|p| p.to_str().unwrap()));
+    let out = sgrv2(&argv);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["fit"]["levelled"]["inliers"], 3072, "{}", v["fit"]);
+    assert!(
+        (v["fit"]["levelled"]["degrees"].as_f64().unwrap() - 143.13).abs() < 0.5,
+        "{}",
+        v["fit"]
+    );
+    // A zipped episode, as dropped on the page.
+    let files = FileMap::from_dir(&episode(0)).unwrap();
+    let zip = dir.join("episode0.zip");
+    std::fs::write(&zip, zip_file_map(&files).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&predict(&zip, &["--json"])).unwrap();
+    assert_eq!(v["next_keyframe"]["keyframe"], 69);
+    let out = sgrv2(&[
+        "predict",
+        "--model",
+        model.to_str().unwrap(),
+        zip.to_str().unwrap(),
+        "--episode",
+        "1",
+    ]);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--episode 1: the input has 1 episode ("), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn generate_lists_tasks_and_writes_episodes_the_importer_reads() {
     let out = sgrv2(&["generate", "--list"]);

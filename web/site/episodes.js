@@ -84,11 +84,10 @@ export class Episodes {
     this.scanShown = true;
     this.renderTimeline();
     $('task-info').textContent = `${scan.summary}; ${scan.pointsInBounds} of ${scan.points} points inside the workspace`;
-    const offset = scan.fitOffset;
-    $('fit-toggle').hidden = !offset;
+    $('fit-toggle').hidden = !scan.fit;
     $('fit').checked = true;
     this.page.view.fitApplied = true;
-    if (offset) $('fit-label').textContent = `fitted into the workspace (moved by ${offset.map((v) => v.toFixed(3)).join(', ')} m)`;
+    if (scan.fit) $('fit-label').textContent = scan.fit.summary;
   }
 
   selectKeyframe(index) {

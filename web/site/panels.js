@@ -40,7 +40,12 @@ export function predictionCard(p) {
       row('collision flag', verdict(p.error.collisionRight)),
     );
   }
-  if (p.fitOffset) table.append(row('in the scan\'s frame', fmt(p.positionInSceneFrame)));
+  if (p.inSceneFrame) {
+    table.append(
+      row('position in the scan\'s frame', fmt(p.inSceneFrame.position)),
+      row('quaternion in the scan\'s frame', fmt(p.inSceneFrame.quaternion)),
+    );
+  }
   const caption = document.createElement('caption');
   caption.textContent = `${p.source} — model ${p.model} on ${p.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${p.points} points`;
   table.prepend(caption);

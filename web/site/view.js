@@ -77,24 +77,16 @@ export class View {
     });
   }
 
-  // The offset to subtract to show the scan in its own frame (zero when fitted or not a scan).
-  shift() {
-    const offset = this.prediction?.fitOffset;
-    return offset && !this.fitApplied ? offset : [0, 0, 0];
-  }
-
   show(prediction) {
     this.prediction = prediction;
-    const shift = this.shift();
-    const moved = shift.some((v) => v !== 0);
-    const xyz = prediction.cloud.xyz;
-    this.viewer.setPoints(moved ? xyz.map((v, i) => v - shift[i % 3]) : xyz, prediction.cloud.colors);
-    const pose = (a) => (a ? [...a.position.map((v, i) => v - shift[i]), ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
+    // A fitted scan is drawn in its own frame when the fit is undone: the viewer draws everything
+    // through the fit's inverse (the crate computes it: `fit.undoMatrix`).
+    const fit = prediction.fit;
+    this.viewer.setFrame(new Float64Array(fit && !this.fitApplied ? fit.undoMatrix : []));
+    this.viewer.setPoints(prediction.cloud.xyz, prediction.cloud.colors);
+    const pose = (a) => (a ? [...a.position, ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
     this.viewer.setGrippers(new Float64Array(pose(prediction)), new Float64Array(pose(prediction.truth)));
-    this.viewer.setBounds(
-      new Float64Array(this.bounds.min.map((v, i) => v - shift[i])),
-      new Float64Array(this.bounds.max.map((v, i) => v - shift[i])),
-    );
+    this.viewer.setBounds(new Float64Array(this.bounds.min), new Float64Array(this.bounds.max));
     this.applyColors();
     this.applyVotes();
     this.showCameras(prediction.cameras);
@@ -136,12 +128,11 @@ export class View {
     const { xyz, targets, weights } = p.cloud;
     const w = weights.translation;
     const order = [...w.keys()].sort((a, b) => w[b] - w[a]).slice(0, VOTES);
-    const shift = this.shift();
     const segments = new Float32Array(order.length * 6);
     order.forEach((i, k) => {
       for (let a = 0; a < 3; a++) {
-        segments[k * 6 + a] = xyz[i * 3 + a] - shift[a];
-        segments[k * 6 + 3 + a] = targets[i * 3 + a] - shift[a];
+        segments[k * 6 + a] = xyz[i * 3 + a];
+        segments[k * 6 + 3 + a] = targets[i * 3 + a];
       }
     });
     this.viewer.setVotes(segments);

@@ -12,6 +12,7 @@
 use crate::engine;
 use js_sys::{Float32Array, Uint8Array};
 use serde::{Deserialize, Serialize};
+use sgrv2::data::BoundsFit;
 use sgrv2::eval::{KeyframeError, KeyframeMetrics, OfflineReport};
 use sgrv2::geometry::SceneBounds;
 use sgrv2::policy::StageTimings;
@@ -223,8 +224,8 @@ pub struct ScanInfo {
     pub points: usize,
     /// Points inside the workspace bounds as given.
     pub points_in_bounds: usize,
-    /// The fit's translation, when the scan misses the bounds.
-    pub fit_offset: Option<[f64; 3]>,
+    /// How the scan was brought into the bounds, when it missed them.
+    pub fit: Option<FitRecord>,
     /// Decode time (ms).
     pub decode_ms: f64,
 }
@@ -240,8 +241,8 @@ pub enum DropResult {
     },
     /// A point cloud or an RGB-D scan.
     Scan {
-        /// It.
-        scan: ScanInfo,
+        /// It (boxed: its fit makes it the big variant).
+        scan: Box<ScanInfo>,
     },
 }
 
@@ -267,10 +268,10 @@ pub struct PredictionRecord {
     pub truth: Option<ActionRecord>,
     /// The prediction against the truth.
     pub error: Option<KeyframeErrorRecord>,
-    /// The translation added to a scan to bring it into the bounds (`None`: no fit).
-    pub fit_offset: Option<[f64; 3]>,
-    /// The predicted position in the scan's own frame (the fit undone).
-    pub position_in_scene_frame: [f64; 3],
+    /// How a scan was brought into the bounds (`None`: no fit).
+    pub fit: Option<FitRecord>,
+    /// The predicted keyframe in the scan's own frame (the fit undone; `None`: no fit).
+    pub in_scene_frame: Option<ActionRecord>,
     /// How many points the network saw.
     pub points: usize,
     /// Stage times.
@@ -293,6 +294,37 @@ pub struct ActionRecord {
     pub gripper_open: bool,
     /// The motion ignores collisions.
     pub ignore_collisions: bool,
+}
+
+/// A scan's [`BoundsFit`] as it crosses: what was done, and the matrix the view undoes it with.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct FitRecord {
+    /// The translation (metres), applied after the turn.
+    pub offset: [f64; 3],
+    /// The turn `[x, y, z, w]` (the identity when the scan was only moved).
+    pub rotation: [f64; 4],
+    /// The angle turned (degrees).
+    pub turned_degrees: f64,
+    /// Points on the supporting plane made the table (`None`: moved only, not levelled).
+    pub plane_points: Option<usize>,
+    /// What was done, in words.
+    pub summary: String,
+    /// The workspace frame back to the scan's own: a 4 x 4 matrix, column-major.
+    pub undo_matrix: [f64; 16],
+}
+
+impl From<&BoundsFit> for FitRecord {
+    fn from(fit: &BoundsFit) -> Self {
+        Self {
+            offset: fit.transform.position,
+            rotation: fit.transform.rotation.xyzw(),
+            turned_degrees: fit.levelled.map_or(0.0, |l| l.degrees),
+            plane_points: fit.levelled.map(|l| l.inliers),
+            summary: fit.to_string(),
+            undo_matrix: fit.undo_matrix(),
+        }
+    }
 }
 
 /// [`KeyframeError`] as it crosses.

@@ -78,16 +78,23 @@ async function nextFrame(page) {
   await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
 }
 
+// The pitch of the table in plyInCameraFrame (degrees).
+const TABLE_PITCH = 40;
+
 function plyInCameraFrame() {
-  // A 40 x 40 cm table patch with a red 6 cm box on it, 2.5 m in front of a camera (its own frame:
-  // z forward), so it misses the workspace (z up to 1.6 m) and must be fitted.
+  // A 40 x 40 cm table patch with a red 5.5 cm box on it, 2.5 m in front of a camera (its own frame:
+  // z forward) and pitched by TABLE_PITCH, so it misses the workspace (z up to 1.6 m) and must be
+  // levelled: its plane turned by 180 - TABLE_PITCH degrees to face up.
+  const a = (TABLE_PITCH * Math.PI) / 180;
+  // u along x, v up the pitched plane, h off it towards the camera.
+  const at = (u, v, h) => [u, v * Math.cos(a) + h * Math.sin(a), 2.5 + v * Math.sin(a) - h * Math.cos(a)];
   const lines = [];
   for (let i = 0; i < 60; i++) {
-    for (let j = 0; j < 60; j++) lines.push(`${(i / 59 - 0.5) * 0.4} ${(j / 59 - 0.5) * 0.4} 2.5 200 190 170`);
+    for (let j = 0; j < 60; j++) lines.push(`${at((i / 59 - 0.5) * 0.4, (j / 59 - 0.5) * 0.4, 0).join(' ')} 200 190 170`);
   }
   for (let i = 0; i < 12; i++) {
     for (let j = 0; j < 12; j++) {
-      for (const k of [0, 11]) lines.push(`${i * 0.005} ${j * 0.005} ${2.5 - k * 0.005} 220 30 30`);
+      for (const k of [0, 11]) lines.push(`${at(i * 0.005, j * 0.005, k * 0.005).join(' ')} 220 30 30`);
     }
   }
   const header = ['ply', 'format ascii 1.0', `element vertex ${lines.length}`, 'property float x', 'property float y',
@@ -159,7 +166,11 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     }, [...ply]);
     await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.source.includes('table_scan.ply'), null, { timeout: 60000 });
     const scan = await page.evaluate(() => window.sgrv2.lastPrediction);
-    assert.ok(scan.fitOffset, 'the camera-frame cloud was fitted');
+    assert.ok(scan.fit?.planePoints >= 3600, `the camera-frame cloud was levelled on its table: ${JSON.stringify(scan.fit)}`);
+    assert.ok(Math.abs(scan.fit.turnedDegrees - (180 - TABLE_PITCH)) < 1, `turned by ${scan.fit.turnedDegrees}°`);
+    assert.ok(scan.inSceneFrame && scan.inSceneFrame.position.some((v, i) => Math.abs(v - scan.position[i]) > 0.1),
+      'the prediction is reported in the scan\'s own frame too');
+    assert.equal(await page.locator('#fit-label').textContent(), scan.fit.summary);
     assert.ok(await page.locator('#fit-toggle').isVisible(), 'the fit is shown and can be undone');
     await nextFrame(page);
     const fitted = await canvasStats(page);
@@ -175,6 +186,8 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.source.startsWith('reach_target'), null, { timeout: 120000 });
     const real = await page.evaluate(() => window.sgrv2.lastPrediction);
     assert.ok(real.error, 'the real episode has its demonstrated keyframe');
+    // Only the timeline's frames are decoded (frame 0 of this one-keyframe episode's 70).
+    figures.realEpisodeDecodeMs = Math.round(real.timings.decodeMs);
 
     // Garbage: a clear message, then the next valid file works.
     const garbage = join(out, 'garbage.bin');

@@ -6,7 +6,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use sgrv2::data::rlbench::writer::encode_rgb_png;
-use sgrv2::data::{FileMap, fit_into_bounds, import_scan};
+use sgrv2::data::{FileMap, FitMode, fit_into_bounds, import_scan};
 use sgrv2::geometry::SceneBounds;
 
 const CAMERA: &[u8] =
@@ -19,9 +19,11 @@ fn check(files: &FileMap) {
         if let Some(cloud) = scan.cloud() {
             assert_eq!(cloud.xyz.len(), cloud.rgb.len());
             assert_eq!(cloud.xyz.len(), cloud.pixel.len());
-            if let Some(fit) = fit_into_bounds(&cloud.xyz, &SceneBounds::RLBENCH) {
-                let mut moved = cloud.xyz.clone();
-                fit.apply(&mut moved);
+            for mode in [FitMode::Level, FitMode::Move] {
+                if let Some(fit) = fit_into_bounds(&cloud.xyz, &SceneBounds::RLBENCH, mode) {
+                    let mut moved = cloud.xyz.clone();
+                    fit.apply(&mut moved);
+                }
             }
         }
     }

@@ -83,7 +83,8 @@ pub struct Episode {
     pub task: Option<String>,
     /// The variation, from the folder name or `variation_number.pkl`.
     pub variation: Option<u32>,
-    /// The frames.
+    /// The frames (read with `rlbench::EpisodeImages::Timeline`, only the timeline's frames have
+    /// camera views).
     pub frames: Vec<Observation>,
     /// Things that were accepted but deserve a look (e.g. an old pickle without `ignore_collisions`).
     pub warnings: Vec<String>,

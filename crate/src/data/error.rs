@@ -112,6 +112,14 @@ pub enum DataError {
         /// What is wrong, with the value found.
         reason: String,
     },
+    /// A frame read without its camera images (see `rlbench::EpisodeImages::Timeline`).
+    #[error(
+        "{source_name}: its camera images were not decoded (only the keyframe timeline's were)"
+    )]
+    NoImages {
+        /// The observation (episode and frame).
+        source_name: String,
+    },
     /// Nothing of the observation lies inside the scene bounds.
     #[error(
         "{source_name}: no points inside the scene bounds {min:?} .. {max:?} (of {total} points)"

@@ -21,12 +21,12 @@ pub use keyframes::discover_keyframes;
 pub use point_cloud::{PointCloud, SourcePoint};
 pub use rlbench::{EpisodeLocation, RLBENCH_CAMERAS, find_episodes, import_episode};
 pub use samples::{
-    DEMO_AUGMENTATION_EVERY, EPISODE_LENGTH, TrainingSample, keyframe_action, proprioception,
-    training_samples,
+    DEMO_AUGMENTATION_EVERY, EPISODE_LENGTH, SCAN_PROPRIOCEPTION, TrainingSample, keyframe_action,
+    proprioception, training_samples,
 };
 pub use sampling::PointSampling;
 pub use scan::{
-    BoundsFit, CloudFile, GREY, MAX_ZIP_EXPANDED_BYTES, Scan, ScanCamera, ScanDepth,
+    BoundsFit, CloudFile, FitMode, GREY, MAX_ZIP_EXPANDED_BYTES, Scan, ScanCamera, ScanDepth,
     files_from_zip, fit_into_bounds, import_rgbd, import_scan, parse_camera_json, read_pcd,
     read_ply, rgbd_points, zip_file_map,
 };

@@ -140,8 +140,19 @@ impl Observation {
         PointCloud::crop(self.source_points(cameras), bounds)
     }
 
-    /// All cameras' points inside `bounds`, or an error naming the observation when none are.
+    /// An error naming the observation when it has no camera views (a frame whose images were not
+    /// decoded).
+    pub fn require_images(&self) -> Result<(), DataError> {
+        if self.cameras.is_empty() {
+            return Err(DataError::NoImages { source_name: self.label.clone() });
+        }
+        Ok(())
+    }
+
+    /// All cameras' points inside `bounds`, or an error naming the observation when none are (or it
+    /// has no camera views).
     pub fn point_cloud(&self, bounds: &SceneBounds) -> Result<PointCloud, DataError> {
+        self.require_images()?;
         let all: Vec<usize> = (0..self.cameras.len()).collect();
         self.camera_points(&all, bounds).non_empty(&self.label, bounds, self.pixel_count())
     }

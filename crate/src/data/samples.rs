@@ -38,6 +38,11 @@ pub fn proprioception(obs: &Observation, step: usize) -> [f32; 4] {
     [obs.gripper_open as f32, l as f32, r as f32, time as f32]
 }
 
+/// The proprioception of a scan, which has no robot state: the gripper open, the fingers apart, the
+/// first keyframe step (time 1).
+pub const SCAN_PROPRIOCEPTION: [f32; 4] =
+    [1.0, FINGER_JOINT_MAX as f32, FINGER_JOINT_MAX as f32, 1.0];
+
 /// The action of keyframe `keyframe`: its gripper pose (quaternion canonical, `w >= 0`) and open state,
 /// with the collision flag of the frame before it (`max(0, keyframe - 1)`), as the authors take it.
 ///

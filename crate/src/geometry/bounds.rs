@@ -3,6 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The height of RLBench's table top (world z, metres): the floor of the workspace's scenes, where a
+/// levelled scan's supporting plane is put.
+pub const TABLE_TOP: f64 = 0.75;
+
 /// An axis-aligned box in world coordinates (metres).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneBounds {

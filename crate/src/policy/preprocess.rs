@@ -60,6 +60,7 @@ pub fn preprocess(
     };
     let cropped = match source {
         PointSource::Observation(obs) => {
+            obs.require_images()?;
             let all: Vec<usize> = (0..obs.cameras.len()).collect();
             PointCloud::crop(obs.source_points(&all).map(moved), bounds).non_empty(
                 &obs.label,

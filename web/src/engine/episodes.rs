@@ -6,9 +6,9 @@ use super::models::{BackendPolicy, policy};
 use super::record::{Context, prediction_record};
 use super::{State, js_error, now_ms, with_state};
 use crate::protocol::{EpisodeInfo, PredictionRecord};
+use sgrv2::data::rlbench::{EpisodeImages, import_episode_with};
 use sgrv2::data::{
-    Episode, TrainingSample, discover_keyframes, files_from_zip, find_episodes, import_episode,
-    training_samples,
+    Episode, TrainingSample, discover_keyframes, files_from_zip, find_episodes, training_samples,
 };
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
@@ -21,7 +21,7 @@ pub struct LoadedEpisode {
     pub keyframes: Vec<usize>,
     /// One per prediction of the timeline: the start frame, then every keyframe but the last.
     pub samples: Vec<TrainingSample>,
-    /// Decode time of the whole episode (ms).
+    /// Decode time (ms): the pickle and the images of the timeline's frames.
     pub decode_ms: f64,
 }
 
@@ -76,7 +76,7 @@ pub fn load_episode_zip(id: String, name: &str, bytes: &[u8]) -> Result<EpisodeI
     let at = find_episodes(&files).into_iter().next().ok_or_else(|| {
         JsError::new(&format!("{name}: no RLBench episode folder (low_dim_obs.pkl) inside"))
     })?;
-    let episode = import_episode(&files, &at).map_err(js_error)?;
+    let episode = import_episode_with(&files, &at, EpisodeImages::Timeline).map_err(js_error)?;
     Ok(store(id, LoadedEpisode::new(episode, now_ms() - started)))
 }
 
@@ -108,7 +108,7 @@ pub async fn predict_keyframe(
             backend,
             model,
             truth: Some(&sample.action),
-            fit_offset: None,
+            fit: None,
             decode_ms: loaded.decode_ms,
             observation: Some(obs),
         },

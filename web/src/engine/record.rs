@@ -1,12 +1,13 @@
 //! The prediction record, made once from the policy's [`Prediction`] and what the caller knows (the
-//! source, the truth, a scan's fit, the input's decode time and images); the page draws and reports
+//! source, the truth, a scan's fit (and the action in the scan's own frame), the input's decode time and images); the page draws and reports
 //! it as it is.
 
 use crate::protocol::{
-    ActionRecord, Backend, CameraImage, CloudRecord, HeadWeights, PredictionRecord, TimingsRecord,
+    ActionRecord, Backend, CameraImage, CloudRecord, FitRecord, HeadWeights, PredictionRecord,
+    TimingsRecord,
 };
 use js_sys::{Float32Array, Uint8Array};
-use sgrv2::data::{KeyframeAction, Observation};
+use sgrv2::data::{BoundsFit, KeyframeAction, Observation};
 use sgrv2::eval::KeyframeError;
 use sgrv2::policy::Prediction;
 
@@ -20,8 +21,8 @@ pub struct Context<'a> {
     pub model: &'a str,
     /// The demonstrated keyframe.
     pub truth: Option<&'a KeyframeAction>,
-    /// The fit's offset.
-    pub fit_offset: Option<[f64; 3]>,
+    /// A scan's fit into the bounds.
+    pub fit: Option<&'a BoundsFit>,
     /// Input decode time.
     pub decode_ms: f64,
     /// The observation, for its camera images.
@@ -53,7 +54,6 @@ pub fn prediction_record(prediction: Prediction, context: Context<'_>) -> Predic
         weights_collision,
         timings,
     } = prediction;
-    let offset = context.fit_offset.unwrap_or([0.0; 3]);
     PredictionRecord {
         source: context.source,
         model: context.model.into(),
@@ -63,8 +63,8 @@ pub fn prediction_record(prediction: Prediction, context: Context<'_>) -> Predic
         ignore_collisions_probability,
         truth: context.truth.map(action_record),
         error: context.truth.map(|t| KeyframeError::between(&action, t).into()),
-        fit_offset: context.fit_offset,
-        position_in_scene_frame: std::array::from_fn(|i| action.position[i] - offset[i]),
+        fit: context.fit.map(FitRecord::from),
+        in_scene_frame: context.fit.map(|f| action_record(&f.undo_action(&action))),
         points: points.len(),
         timings: TimingsRecord::new(context.decode_ms, timings),
         cloud: CloudRecord {

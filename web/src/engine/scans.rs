@@ -1,15 +1,20 @@
 //! Dropped files: the page passes every file of a drop (or a file picker) with its relative path; the
 //! crate's importer decides what they are — RLBench episodes (a folder or a zip), an RGB-D scan with
-//! a camera JSON, or a PLY / PCD cloud. A scan that misses the workspace bounds is moved into them
-//! by the importer's fit (its centre to the bounds' centre); the page shows the offset and can undo
-//! it in the view, and the prediction is reported in both frames.
+//! a camera JSON, or a PLY / PCD cloud. A scan that misses the workspace bounds is brought into them
+//! by the crate's fit (levelled on its supporting plane, or moved when it has none); the page shows
+//! the turn and offset and can undo them in the view, and the prediction is reported in both frames.
 
 use super::episodes::{LoadedEpisode, store};
 use super::models::policy;
 use super::record::{Context, prediction_record};
 use super::{js_error, now_ms, with_state};
-use crate::protocol::{DropResult, DroppedFile, PredictionRecord, ScanInfo};
-use sgrv2::data::{FileMap, Observation, PointCloud, Scan, fit_into_bounds, import_scan};
+use crate::protocol::{DropResult, DroppedFile, FitRecord, PredictionRecord, ScanInfo};
+use sgrv2::data::rlbench::EpisodeImages;
+use sgrv2::data::scan::import_scan_with;
+use sgrv2::data::{
+    BoundsFit, FileMap, FitMode, Observation, PointCloud, SCAN_PROPRIOCEPTION, Scan,
+    fit_into_bounds,
+};
 use sgrv2::geometry::SceneBounds;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
@@ -20,8 +25,8 @@ pub struct LoadedScan {
     cloud: PointCloud,
     /// The RGB-D observation it came from, for its image.
     observation: Option<Observation>,
-    /// The fit's translation.
-    fit_offset: Option<[f64; 3]>,
+    /// How it was brought into the bounds.
+    fit: Option<BoundsFit>,
     /// A line about it.
     summary: String,
     /// Decode time (ms).
@@ -39,7 +44,7 @@ pub fn import_files(dropped: Vec<DroppedFile>, bounds: SceneBounds) -> Result<Dr
     if files.is_empty() {
         return Err(JsError::new("the drop has no files"));
     }
-    let scan = import_scan(&files).map_err(js_error)?;
+    let scan = import_scan_with(&files, EpisodeImages::Timeline).map_err(js_error)?;
     let decode_ms = now_ms() - started;
     let summary = scan.summary();
     let mut cloud = scan.cloud().unwrap_or_default();
@@ -61,22 +66,21 @@ pub fn import_files(dropped: Vec<DroppedFile>, bounds: SceneBounds) -> Result<Dr
         Scan::Cloud { .. } => ("cloud", None),
     };
     let points_in_bounds = cloud.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
-    let fit = fit_into_bounds(&cloud.xyz, &bounds);
+    let fit = fit_into_bounds(&cloud.xyz, &bounds, FitMode::Level);
     if let Some(fit) = &fit {
         fit.apply(&mut cloud.xyz);
     }
-    let fit_offset = fit.map(|f| f.offset);
     let info = ScanInfo {
         kind,
         summary: summary.clone(),
         points: cloud.len(),
         points_in_bounds,
-        fit_offset,
+        fit: fit.as_ref().map(FitRecord::from),
         decode_ms,
     };
-    let loaded = LoadedScan { cloud, observation, fit_offset, summary, decode_ms };
+    let loaded = LoadedScan { cloud, observation, fit, summary, decode_ms };
     with_state(|s| s.scan = Some(Rc::new(loaded)));
-    Ok(DropResult::Scan { scan: info })
+    Ok(DropResult::Scan { scan: Box::new(info) })
 }
 
 /// Predicts on the dropped scan with model `model`.
@@ -85,10 +89,10 @@ pub async fn predict_scan(model: &str) -> Result<PredictionRecord, JsError> {
         let scan = s.scan.clone().ok_or_else(|| JsError::new("no scan has been dropped"))?;
         Ok::<_, JsError>((scan, policy(s, model)?))
     })?;
-    // A scan has no robot state: the gripper is taken as open at the start of an episode.
-    let proprio = [1.0, 0.04, 0.04, 1.0];
-    let prediction =
-        policy.predict_cloud_async(&scan.cloud, proprio, &scan.summary).await.map_err(js_error)?;
+    let prediction = policy
+        .predict_cloud_async(&scan.cloud, SCAN_PROPRIOCEPTION, &scan.summary)
+        .await
+        .map_err(js_error)?;
     Ok(prediction_record(
         prediction,
         Context {
@@ -96,7 +100,7 @@ pub async fn predict_scan(model: &str) -> Result<PredictionRecord, JsError> {
             backend,
             model,
             truth: None,
-            fit_offset: scan.fit_offset,
+            fit: scan.fit.as_ref(),
             decode_ms: scan.decode_ms,
             observation: scan.observation.as_ref(),
         },

@@ -57,7 +57,7 @@ pub async fn sim_step(model: &str) -> Result<SimStepRecord, JsError> {
             backend,
             model,
             truth: None,
-            fit_offset: None,
+            fit: None,
             decode_ms: 0.0,
             observation: Some(&step.observation),
         },

@@ -1,7 +1,8 @@
 //! The three-d view on the page's canvas: the points (coloured by RGB or by a head's weights), the
 //! predicted and the demonstrated gripper poses, the scene bounds and optionally the votes of the
-//! highest-weighted points. The page feeds it plain numbers and asks for a frame when something
-//! changed (data, camera or size); it never redraws on its own.
+//! highest-weighted points, all drawn through one frame transform (the identity, or a dropped scan's
+//! fit undone to show it in its own frame). The page feeds it plain numbers and asks for a frame when
+//! something changed (data, camera or size); it never redraws on its own.
 
 mod shapes;
 
@@ -9,7 +10,7 @@ use shapes::{approach_axis, balls, box_edges, colours, gripper_from, gripper_par
 use three_d::{
     AmbientLight, Camera, ClearState, ColorMaterial, Context, CpuMaterial, CpuMesh,
     DirectionalLight, Gm, InnerSpace, InstancedMesh, Instances, Mat4, PhysicalMaterial,
-    RenderTarget, Srgba, Vec3, Viewport, degrees,
+    RenderTarget, SquareMatrix, Srgba, Vec3, Vec4, Viewport, degrees,
 };
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -44,6 +45,8 @@ pub struct Viewer {
     votes: Solids<ColorMaterial>,
     predicted: Vec<Gm<InstancedMesh, PhysicalMaterial>>,
     truth: Vec<Gm<InstancedMesh, PhysicalMaterial>>,
+    /// World to drawn coordinates, applied to everything drawn.
+    frame: Mat4,
     width: u32,
     height: u32,
 }
@@ -99,6 +102,7 @@ impl Viewer {
             votes: None,
             predicted: Vec::new(),
             truth: Vec::new(),
+            frame: Mat4::identity(),
             width,
             height,
         })
@@ -116,7 +120,9 @@ impl Viewer {
         }
         let instances = Instances { transformations, texture_transformations: None, colors };
         let material = ColorMaterial { color, ..Default::default() };
-        Some(Gm::new(InstancedMesh::new(&self.context, &instances, mesh), material))
+        let mut solids = InstancedMesh::new(&self.context, &instances, mesh);
+        solids.set_transformation(self.frame);
+        Some(Gm::new(solids, material))
     }
 
     fn shaded(
@@ -133,7 +139,9 @@ impl Viewer {
             &self.context,
             &CpuMaterial { albedo: color, roughness: 0.6, ..Default::default() },
         );
-        Some(Gm::new(InstancedMesh::new(&self.context, &instances, mesh), material))
+        let mut solids = InstancedMesh::new(&self.context, &instances, mesh);
+        solids.set_transformation(self.frame);
+        Some(Gm::new(solids, material))
     }
 
     /// The points (`xyz`, world metres) and their colours (`rgb`, 8-bit).
@@ -215,6 +223,35 @@ impl Viewer {
     #[wasm_bindgen(js_name = setVotes)]
     pub fn set_votes(&mut self, segments: &[f32]) {
         self.votes = self.flat(&self.cylinder, rods(segments, LINE_RADIUS * 0.8), None, VOTES);
+    }
+
+    /// The transform from world to drawn coordinates for everything, set and to be set: a 4 x 4
+    /// matrix, column-major (16 values), or none for the identity.
+    #[wasm_bindgen(js_name = setFrame)]
+    pub fn set_frame(&mut self, matrix: &[f64]) -> Result<(), JsError> {
+        self.frame = match matrix.len() {
+            0 => Mat4::identity(),
+            16 => {
+                let c = |i: usize| {
+                    Vec4::new(
+                        matrix[i] as f32,
+                        matrix[i + 1] as f32,
+                        matrix[i + 2] as f32,
+                        matrix[i + 3] as f32,
+                    )
+                };
+                Mat4::from_cols(c(0), c(4), c(8), c(12))
+            }
+            n => return Err(JsError::new(&format!("setFrame: {n} values (need 16, or none)"))),
+        };
+        let frame = self.frame;
+        for solids in [&mut self.points, &mut self.lines, &mut self.votes].into_iter().flatten() {
+            solids.geometry.set_transformation(frame);
+        }
+        for solid in self.predicted.iter_mut().chain(&mut self.truth) {
+            solid.geometry.set_transformation(frame);
+        }
+        Ok(())
     }
 
     /// The canvas's drawing-buffer size in pixels.

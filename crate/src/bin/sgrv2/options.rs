@@ -29,6 +29,12 @@ pub struct BackendArg {
     pub name: String,
 }
 
+impl Default for BackendArg {
+    fn default() -> Self {
+        Self { name: "flex".into() }
+    }
+}
+
 impl BackendArg {
     /// The device of the backend, if this binary was built with it.
     pub fn device(&self) -> anyhow::Result<Device> {

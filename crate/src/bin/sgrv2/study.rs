@@ -5,7 +5,8 @@
 //! seeded RNG is global to a process); evaluation is the paper's protocol, the mean over the last 5
 //! checkpoints. Results go to a Markdown table, a JSON file and, for `demos`, an SVG chart.
 
-use crate::train::shipped_argv;
+use crate::options::BackendArg;
+use crate::train::{Ablation, shipped, shipped_argv, value_name};
 use anyhow::Context;
 use serde::Serialize;
 use sgrv2::train::plot::{Series, line_chart};
@@ -72,12 +73,12 @@ pub struct DemoArgs {
 }
 
 /// The variants of Table 3 with the paper's average success over its 26 RLBench tasks.
-const ABLATIONS: [(&str, &str, f64); 5] = [
-    ("none", "SGRv2", 53.2),
-    ("no-decoder", "no decoder", 21.3),
-    ("absolute-position", "absolute position", 21.0),
-    ("uniform-weights", "uniform point weights", 44.2),
-    ("no-dense", "no dense supervision", 40.1),
+const ABLATIONS: [(Ablation, &str, f64); 5] = [
+    (Ablation::None, "SGRv2", 53.2),
+    (Ablation::NoDecoder, "no decoder", 21.3),
+    (Ablation::AbsolutePosition, "absolute position", 21.0),
+    (Ablation::UniformWeights, "uniform point weights", 44.2),
+    (Ablation::NoDense, "no dense supervision", 40.1),
 ];
 
 /// One training run of a study.
@@ -224,20 +225,20 @@ fn write_outputs(common: &Common, md: &str, cells: &[Cell]) -> anyhow::Result<()
 
 fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
     let c = &args.common;
-    let run_of = |variant: &str, task: &str| {
-        if variant == "none" {
+    let run_of = |variant: &Ablation, task: &str| {
+        if *variant == Ablation::None {
             c.runs.join(task)
         } else {
-            c.runs.join("ablations").join(variant).join(task)
+            c.runs.join("ablations").join(value_name(variant)).join(task)
         }
     };
     let mut jobs = Vec::new();
-    for (variant, _, _) in ABLATIONS {
+    for (variant, _, _) in &ABLATIONS {
         for task in &args.tasks {
             let run = run_of(variant, task);
-            let mut argv = shipped_argv(task, &run);
-            argv.extend(["--ablation".into(), variant.into()]);
-            jobs.push(Job { run, argv });
+            let mut train = shipped(task, run.clone(), false, BackendArg::default());
+            train.ablation = *variant;
+            jobs.push(Job { run, argv: train.argv() });
         }
     }
     train_missing(jobs, c.jobs)?;
@@ -263,7 +264,7 @@ fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
         for (t, (m, s)) in args.tasks.iter().zip(row) {
             cells.push(Cell {
                 task: t.clone(),
-                variant: (*variant).into(),
+                variant: value_name(variant),
                 run: run_of(variant, t).display().to_string(),
                 success_rate: *m,
                 success_spread: *s,
@@ -299,12 +300,9 @@ fn demos(args: &DemoArgs) -> anyhow::Result<()> {
         .iter()
         .map(|&n| {
             let run = run_of(n);
-            let mut argv = shipped_argv(&args.task, &run);
-            let at = argv.iter().position(|a| a == "--demos").map_or(argv.len(), |i| i + 1);
-            if at < argv.len() {
-                argv[at] = n.to_string();
-            }
-            Job { run, argv }
+            let mut train = shipped(&args.task, run.clone(), false, BackendArg::default());
+            train.demos = n;
+            Job { run, argv: train.argv() }
         })
         .collect();
     train_missing(jobs, c.jobs)?;

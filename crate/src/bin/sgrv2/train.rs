@@ -47,7 +47,7 @@ pub struct Args {
     data: Option<PathBuf>,
     /// Demonstrations generated for `--task`.
     #[arg(long, default_value_t = 5)]
-    demos: u64,
+    pub demos: u64,
     /// Seed of the first generated demonstration (demonstration k uses demo-seed + k).
     #[arg(long, default_value_t = 0)]
     demo_seed: u64,
@@ -56,7 +56,7 @@ pub struct Args {
     preset: String,
     /// Ablation of the paper's Table 3.
     #[arg(long, value_enum, default_value_t = Ablation::None)]
-    ablation: Ablation,
+    pub ablation: Ablation,
     /// Optimizer steps (authors: 20,000).
     #[arg(long)]
     steps: Option<usize>,
@@ -148,16 +148,71 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
 
 /// The arguments of `sgrv2 train` that [`shipped`] stands for.
 pub fn shipped_argv(task: &str, out: &Path) -> Vec<String> {
-    let steps = shipped_steps(task);
-    let fixed = format!(
-        "--demos 5 --demo-seed 0 --preset tiny --steps {steps} --batch 8 --checkpoint-every {} \
-         --seed 0",
-        steps / 25
-    );
-    let mut argv = vec!["train".to_string(), "--task".into(), task.into()];
-    argv.extend(fixed.split_whitespace().map(String::from));
-    argv.extend(["--out".into(), out.display().to_string()]);
-    argv
+    shipped(task, out.into(), false, BackendArg::default()).argv()
+}
+
+/// The name clap gives a value of `--ablation` or `--yaw-label`.
+pub fn value_name(value: &impl clap::ValueEnum) -> String {
+    value.to_possible_value().map_or_else(String::new, |v| v.get_name().to_string())
+}
+
+impl Args {
+    /// These arguments as the command line of `sgrv2 train` that parses back to them (the flags
+    /// whose values differ from the defaults, and always the data, preset and seeds).
+    pub fn argv(&self) -> Vec<String> {
+        let mut argv = vec!["train".to_string()];
+        let mut flag = |name: &str, value: String| argv.extend([format!("--{name}"), value]);
+        if let Some(task) = &self.task {
+            flag("task", task.clone());
+            flag("demos", self.demos.to_string());
+            flag("demo-seed", self.demo_seed.to_string());
+        }
+        if let Some(data) = &self.data {
+            flag("data", data.display().to_string());
+        }
+        flag("preset", self.preset.clone());
+        if self.ablation != Ablation::None {
+            flag("ablation", value_name(&self.ablation));
+        }
+        let numbers = [
+            ("steps", self.steps.map(|v| v.to_string())),
+            ("batch", self.batch.map(|v| v.to_string())),
+            ("lr", self.lr.map(|v| v.to_string())),
+            ("warmup", self.warmup.map(|v| v.to_string())),
+            ("checkpoint-every", self.checkpoint_every.map(|v| v.to_string())),
+            ("points", self.points.map(|v| v.to_string())),
+        ];
+        for (name, value) in numbers {
+            if let Some(value) = value {
+                flag(name, value);
+            }
+        }
+        flag("seed", self.seed.to_string());
+        for (name, value) in
+            [("perturb-yaw", self.perturb_yaw), ("perturb-translation", self.perturb_translation)]
+        {
+            if let Some(value) = value {
+                flag(name, value.to_string());
+            }
+        }
+        if self.yaw_label != YawLabel::Expert {
+            flag("yaw-label", value_name(&self.yaw_label));
+        }
+        if self.backend.name != BackendArg::default().name {
+            flag("backend", self.backend.name.clone());
+        }
+        flag("out", self.out.display().to_string());
+        for (name, set) in [
+            ("no-augmentation", self.no_augmentation),
+            ("no-demo-augmentation", self.no_demo_augmentation),
+            ("resume", self.resume),
+        ] {
+            if set {
+                argv.push(format!("--{name}"));
+            }
+        }
+        argv
+    }
 }
 
 /// The command line that [`shipped`] stands for.
@@ -302,4 +357,37 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.out.join("model").display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    /// `sgrv2 train`'s arguments alone.
+    #[derive(Parser)]
+    struct Train {
+        #[command(flatten)]
+        args: Args,
+    }
+
+    #[test]
+    fn a_shipped_command_line_parses_back_to_the_same_arguments() {
+        let mut args = shipped("pick_and_lift", "runs/x".into(), true, BackendArg::default());
+        args.ablation = Ablation::NoDecoder;
+        args.demos = 10;
+        args.perturb_yaw = Some(22.5);
+        let argv = args.argv();
+        let parsed = Train::try_parse_from(
+            ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
+        )
+        .expect("the rendered command line parses")
+        .args;
+        assert_eq!(parsed.argv(), argv);
+        assert_eq!(parsed.demos, 10);
+        assert_eq!(parsed.ablation, Ablation::NoDecoder);
+        assert_eq!(parsed.steps, Some(shipped_steps("pick_and_lift")));
+        assert_eq!(parsed.checkpoint_every, Some(shipped_steps("pick_and_lift") / 25));
+        assert!(parsed.resume);
+    }
 }

@@ -4,11 +4,27 @@
 //!
 //! An episode folder holds `low_dim_obs.pkl` and, per camera, `<camera>_rgb/<t>.png` (8-bit RGB) and
 //! `<camera>_depth/<t>.png` (24-bit depth between that frame's near and far).
+//!
+//! Decoding the images is most of an import (a 114-frame episode: 912 PNGs), and a keyframe timeline
+//! predicts from only a few frames, so [`EpisodeImages::Timeline`] decodes just those: the keyframes
+//! come from the pickle alone. Every frame's images must still be present.
 
 use super::images::{DepthEncoding, decode_depth_png, decode_rgb_png};
 use super::low_dim::{LowDimObservation, parse_low_dim, parse_variation_number};
-use crate::data::{CameraView, DataError, Episode, FileMap, Observation};
+use crate::data::{
+    CameraView, DataError, Episode, FileMap, Observation, discover_keyframes, training_samples,
+};
 use crate::geometry::{Camera, PinholeIntrinsics, Pose};
+
+/// Which frames of an episode get their camera images decoded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EpisodeImages {
+    /// Every frame (training, evaluation, the command line).
+    All,
+    /// Only the frames a keyframe timeline predicts from: frame 0 and every keyframe but the last
+    /// (the page's). The other frames keep their low-dimensional state and have no camera views.
+    Timeline,
+}
 
 /// The cameras the policy uses, in the order their points are concatenated.
 pub const RLBENCH_CAMERAS: [&str; 4] = ["front", "left_shoulder", "right_shoulder", "wrist"];
@@ -70,6 +86,15 @@ fn join(root: &str, path: &str) -> String {
 
 /// Reads one episode: the pickle, then every camera image of every frame.
 pub fn import_episode(files: &FileMap, at: &EpisodeLocation) -> Result<Episode, DataError> {
+    import_episode_with(files, at, EpisodeImages::All)
+}
+
+/// Reads one episode: the pickle, then the camera images of the frames `images` says.
+pub fn import_episode_with(
+    files: &FileMap,
+    at: &EpisodeLocation,
+    images: EpisodeImages,
+) -> Result<Episode, DataError> {
     let pickle_path = join(&at.root, "low_dim_obs.pkl");
     let low_dim = parse_low_dim(files.require(&pickle_path)?, &files.display(&pickle_path))?;
     let mut variation = at.variation;
@@ -97,27 +122,39 @@ pub fn import_episode(files: &FileMap, at: &EpisodeLocation) -> Result<Episode, 
             files.display(&pickle_path)
         ));
     }
-    let mut sizes: Vec<Option<(u32, u32)>> = vec![None; RLBENCH_CAMERAS.len()];
-    let frames = low_dim
+    let frames: Vec<Observation> = low_dim
         .iter()
         .enumerate()
-        .map(|(t, obs)| {
-            let label = format!("{name} frame {t}");
-            read_frame(files, at, obs, t, low_dim.len(), &mut sizes, label)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(Episode { name, task: at.task.clone(), variation, frames, warnings })
+        .map(|(t, obs)| frame_state(obs, format!("{name} frame {t}")))
+        .collect();
+    let mut episode = Episode { name, task: at.task.clone(), variation, frames, warnings };
+    let decoded: Vec<usize> = match images {
+        EpisodeImages::All => (0..low_dim.len()).collect(),
+        EpisodeImages::Timeline => {
+            let keyframes = discover_keyframes(&episode);
+            let mut starts: Vec<usize> =
+                training_samples(&episode, &keyframes, None).iter().map(|s| s.frame).collect();
+            starts.dedup();
+            starts
+        }
+    };
+    let mut sizes: Vec<Option<(u32, u32)>> = vec![None; RLBENCH_CAMERAS.len()];
+    for t in decoded {
+        episode.frames[t].cameras =
+            camera_views(files, at, &low_dim[t], t, low_dim.len(), &mut sizes)?;
+    }
+    Ok(episode)
 }
 
-fn read_frame(
+/// Frame `t`'s camera views, its images decoded; `sizes` holds each camera's image size so far.
+fn camera_views(
     files: &FileMap,
     at: &EpisodeLocation,
     obs: &LowDimObservation,
     t: usize,
     frames: usize,
     sizes: &mut [Option<(u32, u32)>],
-    label: String,
-) -> Result<Observation, DataError> {
+) -> Result<Vec<CameraView>, DataError> {
     let pickle = files.display(&join(&at.root, "low_dim_obs.pkl"));
     let mut cameras = Vec::with_capacity(RLBENCH_CAMERAS.len());
     for (c, name) in RLBENCH_CAMERAS.iter().enumerate() {
@@ -154,9 +191,14 @@ fn read_frame(
             depth,
         });
     }
-    Ok(Observation {
+    Ok(cameras)
+}
+
+/// A frame's low-dimensional state, without camera views.
+fn frame_state(obs: &LowDimObservation, label: String) -> Observation {
+    Observation {
         label,
-        cameras,
+        cameras: Vec::new(),
         gripper_pose: Pose::from_array(obs.gripper_pose),
         gripper_open: obs.gripper_open,
         gripper_joint_positions: obs.gripper_joint_positions,
@@ -164,7 +206,7 @@ fn read_frame(
         joint_velocities: obs.joint_velocities.clone(),
         ignore_collisions: obs.ignore_collisions.unwrap_or(true),
         task_low_dim_state: obs.task_low_dim_state.clone(),
-    })
+    }
 }
 
 /// Reads the first episode under `dir` (the episode folder itself, or a folder above episodes).

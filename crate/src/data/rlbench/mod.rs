@@ -11,7 +11,10 @@ pub mod writer;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use import::import_episode_dir;
-pub use import::{EpisodeLocation, RLBENCH_CAMERAS, find_episodes, import_episode};
+pub use import::{
+    EpisodeImages, EpisodeLocation, RLBENCH_CAMERAS, find_episodes, import_episode,
+    import_episode_with,
+};
 #[cfg(not(target_arch = "wasm32"))]
 pub use writer::write_files;
 pub use writer::{VariationFolder, episode_files};

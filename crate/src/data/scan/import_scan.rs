@@ -23,7 +23,7 @@ use super::pcd::read_pcd;
 use super::ply::read_ply;
 use super::rgbd::{import_rgbd, rgbd_points};
 use super::zip_archive::expand_zip_into;
-use crate::data::rlbench::{find_episodes, import_episode};
+use crate::data::rlbench::{EpisodeImages, find_episodes, import_episode_with};
 use crate::data::{DataError, Episode, FileMap, Observation, PointCloud};
 use std::borrow::Cow;
 use std::collections::BTreeSet;
@@ -109,7 +109,7 @@ impl Scan {
 }
 
 /// `12345` as `12,345`.
-fn grouped(n: usize) -> String {
+pub(super) fn grouped(n: usize) -> String {
     let digits = n.to_string();
     let mut out = String::with_capacity(digits.len() + digits.len() / 3);
     for (i, d) in digits.chars().enumerate() {
@@ -121,14 +121,20 @@ fn grouped(n: usize) -> String {
     out
 }
 
-/// Recognizes and reads the scan in `files` (see the module's rules).
+/// Recognizes and reads the scan in `files` (see the module's rules); episodes with every frame's
+/// images.
 pub fn import_scan(files: &FileMap) -> Result<Scan, DataError> {
+    import_scan_with(files, EpisodeImages::All)
+}
+
+/// [`import_scan`], episodes with the images `images` says (the page: their timelines' only).
+pub fn import_scan_with(files: &FileMap, images: EpisodeImages) -> Result<Scan, DataError> {
     let files = expand_zips(files)?;
     let files = files.as_ref();
     let episodes = find_episodes(files);
     if !episodes.is_empty() {
         let read: Result<Vec<Episode>, DataError> =
-            episodes.iter().map(|at| import_episode(files, at)).collect();
+            episodes.iter().map(|at| import_episode_with(files, at, images)).collect();
         return read.map(Scan::Episodes);
     }
     let given: Vec<&str> = files.paths().filter(|p| !left_by_the_system(p)).collect();

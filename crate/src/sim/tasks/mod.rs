@@ -98,8 +98,7 @@ pub fn reset(task: &dyn Task, seed: u64) -> Scene {
     task.scene(&mut ChaCha8Rng::seed_from_u64(seed))
 }
 
-/// Height of the table top.
-pub const TABLE_TOP: f64 = 0.75;
+pub use crate::geometry::bounds::TABLE_TOP;
 
 /// RLBench-like colours by name.
 pub const COLOURS: [(&str, [f64; 3]); 10] = [
