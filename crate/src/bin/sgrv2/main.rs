@@ -25,6 +25,7 @@ mod stdout;
 mod study;
 mod train;
 mod yaw_cue;
+mod yaw_probe;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

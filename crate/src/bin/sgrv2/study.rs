@@ -23,6 +23,9 @@ pub enum Study {
     Demos(DemoArgs),
     /// How well an object's yaw can be read from the points on it, per point count (no network).
     YawCue(crate::yaw_cue::YawCueArgs),
+    /// Which points a trained policy's yaw comes from: the object's or the rest, their rotation
+    /// weight and how often each reads the yaw itself.
+    YawProbe(crate::yaw_probe::YawProbeArgs),
 }
 
 /// Options shared by the studies.
@@ -352,5 +355,6 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
         Study::Ablations(args) => ablations(args),
         Study::Demos(args) => demos(args),
         Study::YawCue(args) => crate::yaw_cue::yaw_cue(args),
+        Study::YawProbe(args) => crate::yaw_probe::yaw_probe(args),
     }
 }
