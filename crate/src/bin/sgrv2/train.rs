@@ -106,12 +106,14 @@ pub struct Args {
 
 /// Optimizer steps of a suite task's shipped model (batch 8). A yaw that is the same in every scene
 /// (reach_target, push_button: the `fixed` rule) is learned by step 100; one that must be read from
-/// the scene is learned late (docs/studies/rotation.md, sections 6 and 9), so those tasks get longer.
+/// the scene is learned late (docs/studies/rotation.md, sections 6, 9 and 12), so those tasks get
+/// longer, open_drawer, whose rotation loss was still falling at 6,000, the longest.
 // NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
-// these budgets are what two runs side by side finish within a session on these 2-core machines.
+// these budgets fit a session here (12,000 steps: about 1.5 hours alone, 2 side by side).
 pub fn shipped_steps(task: &str) -> usize {
     match task {
         "reach_target" | "push_button" => 1500,
+        "open_drawer" => 12_000,
         _ => 6000,
     }
 }
