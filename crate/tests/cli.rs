@@ -187,10 +187,13 @@ fn predict_takes_what_the_page_takes_and_levels_a_scan_as_the_page_does() {
         .unwrap();
     let ply = dir.join("table.ply");
     std::fs::write(&ply, tilted_table_ply()).unwrap();
-    let predict = |input: &std::path::Path, extra: &[&str]| {
+    let run = |input: &std::path::Path, extra: &[&str]| {
         let mut argv = vec!["predict", "--model", model.to_str().unwrap(), input.to_str().unwrap()];
         argv.extend(extra);
-        let out = sgrv2(&argv);
+        sgrv2(&argv)
+    };
+    let predict = |input: &std::path::Path, extra: &[&str]| {
+        let out = run(input, extra);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         out.stdout
     };
@@ -208,14 +211,7 @@ fn predict_takes_what_the_page_takes_and_levels_a_scan_as_the_page_does() {
     let text = String::from_utf8(predict(&ply, &["--fit", "move"])).unwrap();
     assert!(text.contains("fit        moved by") && text.contains("scan frame"), "{text}");
     // Left in the camera's frame, it misses the workspace: a clear error.
-    let out = sgrv2(&[
-        "predict",
-        "--model",
-        model.to_str().unwrap(),
-        ply.to_str().unwrap(),
-        "--fit",
-        "off",
-    ]);
+    let out = run(&ply, &["--fit", "off"]);
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
         !out.status.success()
@@ -267,14 +263,7 @@ fn predict_takes_what_the_page_takes_and_levels_a_scan_as_the_page_does() {
     std::fs::write(&zip, zip_file_map(&files).unwrap()).unwrap();
     let v: serde_json::Value = serde_json::from_slice(&predict(&zip, &["--json"])).unwrap();
     assert_eq!(v["next_keyframe"]["keyframe"], 69);
-    let out = sgrv2(&[
-        "predict",
-        "--model",
-        model.to_str().unwrap(),
-        zip.to_str().unwrap(),
-        "--episode",
-        "1",
-    ]);
+    let out = run(&zip, &["--episode", "1"]);
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--episode 1: the input has 1 episode ("), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();

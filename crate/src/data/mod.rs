@@ -26,7 +26,7 @@ pub use samples::{
 };
 pub use sampling::PointSampling;
 pub use scan::{
-    BoundsFit, CloudFile, FitMode, GREY, MAX_ZIP_EXPANDED_BYTES, Scan, ScanCamera, ScanDepth,
-    files_from_zip, fit_into_bounds, import_rgbd, import_scan, parse_camera_json, read_pcd,
-    read_ply, rgbd_points, zip_file_map,
+    BoundsFit, CloudFile, FitMode, FittedScan, GREY, MAX_ZIP_EXPANDED_BYTES, Scan, ScanCamera,
+    ScanDepth, files_from_zip, fit_into_bounds, fit_scan, import_rgbd, import_scan,
+    parse_camera_json, read_pcd, read_ply, rgbd_points, zip_file_map,
 };

@@ -12,8 +12,8 @@ use crate::protocol::{DropResult, DroppedFile, FitRecord, PredictionRecord, Scan
 use sgrv2::data::rlbench::EpisodeImages;
 use sgrv2::data::scan::import_scan_with;
 use sgrv2::data::{
-    BoundsFit, FileMap, FitMode, Observation, PointCloud, SCAN_PROPRIOCEPTION, Scan,
-    fit_into_bounds,
+    BoundsFit, FileMap, FitMode, FittedScan, Observation, PointCloud, SCAN_PROPRIOCEPTION, Scan,
+    fit_scan,
 };
 use sgrv2::geometry::SceneBounds;
 use std::rc::Rc;
@@ -47,7 +47,7 @@ pub fn import_files(dropped: Vec<DroppedFile>, bounds: SceneBounds) -> Result<Dr
     let scan = import_scan_with(&files, EpisodeImages::Timeline).map_err(js_error)?;
     let decode_ms = now_ms() - started;
     let summary = scan.summary();
-    let mut cloud = scan.cloud().unwrap_or_default();
+    let cloud = scan.cloud().unwrap_or_default();
     let (kind, observation) = match scan {
         Scan::Episodes(episodes) => {
             let drop = with_state(|s| {
@@ -65,11 +65,7 @@ pub fn import_files(dropped: Vec<DroppedFile>, bounds: SceneBounds) -> Result<Dr
         Scan::Observation(obs) => ("rgbd", Some(obs)),
         Scan::Cloud { .. } => ("cloud", None),
     };
-    let points_in_bounds = cloud.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
-    let fit = fit_into_bounds(&cloud.xyz, &bounds, FitMode::Level);
-    if let Some(fit) = &fit {
-        fit.apply(&mut cloud.xyz);
-    }
+    let FittedScan { cloud, fit, points_in_bounds } = fit_scan(cloud, &bounds, FitMode::Level);
     let info = ScanInfo {
         kind,
         summary: summary.clone(),

@@ -10,7 +10,7 @@ use shapes::{approach_axis, balls, box_edges, colours, gripper_from, gripper_par
 use three_d::{
     AmbientLight, Camera, ClearState, ColorMaterial, Context, CpuMaterial, CpuMesh,
     DirectionalLight, Gm, InnerSpace, InstancedMesh, Instances, Mat4, PhysicalMaterial,
-    RenderTarget, SquareMatrix, Srgba, Vec3, Vec4, Viewport, degrees,
+    RenderTarget, SquareMatrix, Srgba, Vec3, Viewport, degrees,
 };
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -231,17 +231,10 @@ impl Viewer {
     pub fn set_frame(&mut self, matrix: &[f64]) -> Result<(), JsError> {
         self.frame = match matrix.len() {
             0 => Mat4::identity(),
-            16 => {
-                let c = |i: usize| {
-                    Vec4::new(
-                        matrix[i] as f32,
-                        matrix[i + 1] as f32,
-                        matrix[i + 2] as f32,
-                        matrix[i + 3] as f32,
-                    )
-                };
-                Mat4::from_cols(c(0), c(4), c(8), c(12))
-            }
+            // cgmath's arrays are columns, as the matrix comes.
+            16 => Mat4::from(std::array::from_fn::<[f32; 4], 4, _>(|c| {
+                std::array::from_fn(|r| matrix[c * 4 + r] as f32)
+            })),
             n => return Err(JsError::new(&format!("setFrame: {n} values (need 16, or none)"))),
         };
         let frame = self.frame;

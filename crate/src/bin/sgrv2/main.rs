@@ -23,6 +23,7 @@ mod ship;
 mod site;
 mod stdout;
 mod study;
+mod study_scene;
 mod train;
 mod yaw_cue;
 mod yaw_probe;

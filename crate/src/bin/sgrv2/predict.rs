@@ -1,5 +1,5 @@
 //! `sgrv2 predict --model DIR INPUT...`: the policy on what the page reads, through the same library
-//! calls ([`import_scan`], [`fit_into_bounds`], [`Policy`]). An RLBench episode (a folder or a zip;
+//! calls ([`import_scan`], [`fit_scan`], [`Policy`]). An RLBench episode (a folder or a zip;
 //! `--episode` picks one of several) is predicted from `--frame`, beside the episode's own next
 //! keyframe. A scan (a PLY or PCD cloud, an RGB or JPEG colour + depth PNG + camera JSON, or a folder
 //! or zip of one) is brought into the workspace as the page does (`--fit`) and its prediction reported
@@ -9,9 +9,10 @@ use crate::options::BackendArg;
 use anyhow::Context;
 use serde::Serialize;
 use sgrv2::data::{
-    BoundsFit, Episode, FileMap, FitMode, KeyframeAction, SCAN_PROPRIOCEPTION, Scan,
-    discover_keyframes, fit_into_bounds, import_scan, keyframe_action,
+    BoundsFit, Episode, FileMap, FitMode, FittedScan, KeyframeAction, SCAN_PROPRIOCEPTION, Scan,
+    discover_keyframes, fit_scan, import_scan, keyframe_action,
 };
+use sgrv2::eval::KeyframeError;
 use sgrv2::geometry::RotationBins;
 use sgrv2::policy::{Policy, Prediction, StageTimings};
 use std::path::{Path, PathBuf};
@@ -224,13 +225,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         scan => scan.cloud().unwrap_or_default(),
     };
-    let bounds = policy.config.bounds;
-    let points_in_bounds = cloud.xyz.iter().filter(|p| bounds.contains(p.map(f64::from))).count();
-    let mut cloud = cloud;
-    let fit = fit_into_bounds(&cloud.xyz, &bounds, args.fit.into());
-    if let Some(fit) = &fit {
-        fit.apply(&mut cloud.xyz);
-    }
+    let FittedScan { cloud, fit, points_in_bounds } =
+        fit_scan(cloud, &policy.config.bounds, args.fit.into());
     let prediction = policy.predict_cloud(&cloud, SCAN_PROPRIOCEPTION, &summary)?;
     let report = ScanReport {
         scan: summary,
@@ -240,10 +236,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         fit,
         prediction,
     };
-    if args.json {
-        outln!("{}", serde_json::to_string(&report)?);
+    emit(args.json, &report, print_scan)
+}
+
+/// `report` as JSON with `--json`, else as `text` prints it.
+fn emit<T: Serialize>(json: bool, report: &T, text: fn(&T)) -> anyhow::Result<()> {
+    if json {
+        outln!("{}", serde_json::to_string(report)?);
     } else {
-        print_scan(&report);
+        text(report);
     }
     Ok(())
 }
@@ -258,15 +259,14 @@ fn predict_episode(args: &Args, policy: &Policy, episode: Episode) -> anyhow::Re
     let prediction = policy.predict(obs, step)?;
     let next_keyframe = keyframes.iter().find(|&&k| k > args.frame).map(|&k| {
         let truth = keyframe_action(&episode, k);
-        let a = &prediction.action;
-        let d: f64 = (0..3).map(|i| (a.position[i] - truth.position[i]).powi(2)).sum();
+        let error = KeyframeError::between(&prediction.action, &truth);
         Comparison {
             keyframe: k,
             truth_bins: RotationBins::from_quaternion(&truth.rotation),
-            position_error_m: d.sqrt(),
-            rotation_error_deg: a.rotation.angle_to(&truth.rotation).to_degrees(),
-            gripper_correct: a.gripper_open == truth.gripper_open,
-            collision_correct: a.ignore_collisions == truth.ignore_collisions,
+            position_error_m: error.position_m,
+            rotation_error_deg: error.rotation_deg,
+            gripper_correct: error.gripper_right,
+            collision_correct: error.collision_right,
             truth,
         }
     });
@@ -277,10 +277,5 @@ fn predict_episode(args: &Args, policy: &Policy, episode: Episode) -> anyhow::Re
         prediction,
         next_keyframe,
     };
-    if args.json {
-        outln!("{}", serde_json::to_string(&report)?);
-    } else {
-        print_text(&report);
-    }
-    Ok(())
+    emit(args.json, &report, print_text)
 }

@@ -7,11 +7,8 @@
 //! the cloud at that density does not carry it.
 
 use crate::options::task as suite_task;
-use anyhow::Context;
+use crate::study_scene::{FIRST_SEED, StudyScene};
 use sgrv2::policy::{Perturb, PointSource, PolicyConfig, preprocess};
-use sgrv2::sim::Env;
-use sgrv2::sim::render::hit_objects;
-use sgrv2::sim::rig::rig;
 use std::fmt::Write as _;
 
 /// Arguments of `sgrv2 study yaw-cue`.
@@ -37,8 +34,6 @@ pub struct YawCueArgs {
     tolerance: f64,
 }
 
-/// First seed of the scenes.
-const FIRST_SEED: u64 = 300_000;
 /// Candidate yaws of the rectangle fit, per degree.
 const FIT_STEPS_PER_DEGREE: f64 = 4.0;
 
@@ -97,18 +92,12 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     for seed in FIRST_SEED..FIRST_SEED + args.scenes {
-        let env = Env::new(task, seed);
-        let scene = env.scene();
-        let object = scene.find(&args.object).with_context(|| {
-            format!("--object {}: task {} has no such object", args.object, args.task)
-        })?;
-        let truth = scene.object_pose(object).rotation.to_euler_xyz()[2].to_degrees();
-        let obs = env.observe();
-        let hits: Vec<Vec<Option<usize>>> =
-            rig(&scene.gripper.pose).iter().map(|camera| hit_objects(scene, camera)).collect();
+        let study = StudyScene::new(task, &args.task, seed, &args.object)?;
+        let scene = study.env.scene();
+        let truth = scene.object_pose(study.object).rotation.to_euler_xyz()[2].to_degrees();
         for (row, config) in rows.iter_mut().zip(&configs) {
             let sampled = preprocess(
-                PointSource::Observation(&obs),
+                PointSource::Observation(&study.obs),
                 &config.bounds,
                 &config.sampling,
                 Perturb::default(),
@@ -118,9 +107,7 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
                 .xyz
                 .iter()
                 .zip(&sampled.cloud.pixel)
-                .filter(|(_, (camera, pixel))| {
-                    hits[usize::from(*camera)][*pixel as usize] == Some(object)
-                })
+                .filter(|(_, pixel)| study.hit(**pixel) == Some(study.object))
                 .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
                 .collect();
             row.on_object.push(xy.len());

@@ -8,14 +8,12 @@
 //! not read it mean the features fail.
 
 use crate::options::{BackendArg, task as suite_task};
+use crate::study_scene::{FIRST_SEED, StudyScene};
 use anyhow::Context;
 use sgrv2::data::proprioception;
 use sgrv2::geometry::RotationBins;
 use sgrv2::model::NetworkInput;
 use sgrv2::policy::{Perturb, PointSource, Policy, preprocess};
-use sgrv2::sim::Env;
-use sgrv2::sim::render::hit_objects;
-use sgrv2::sim::rig::rig;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -41,9 +39,6 @@ pub struct YawProbeArgs {
     #[command(flatten)]
     backend: BackendArg,
 }
-
-/// First seed of the scenes.
-const FIRST_SEED: u64 = 300_000;
 
 /// The circular distance of two bins of `bins` per turn.
 fn bin_distance(a: usize, b: usize, bins: usize) -> usize {
@@ -83,18 +78,12 @@ pub fn yaw_probe(args: &YawProbeArgs) -> anyhow::Result<()> {
     let mut weight_by_part: BTreeMap<String, f64> = BTreeMap::new();
     let mut aggregated_read = 0;
     for seed in FIRST_SEED..FIRST_SEED + args.scenes {
-        let env = Env::new(task, seed);
-        let scene = env.scene();
-        let target = scene.find(&args.object).with_context(|| {
-            format!("--object {}: task {} has no such object", args.object, args.task)
-        })?;
+        let study = StudyScene::new(task, &args.task, seed, &args.object)?;
+        let (scene, obs) = (study.env.scene(), &study.obs);
         let first = task.expert(scene).into_iter().next().context("the expert has no waypoint")?;
         let truth = usize::from(RotationBins::from_quaternion(&first.pose.rotation).0[2]);
-        let obs = env.observe();
-        let hits: Vec<Vec<Option<usize>>> =
-            rig(&scene.gripper.pose).iter().map(|camera| hit_objects(scene, camera)).collect();
         let points = preprocess(
-            PointSource::Observation(&obs),
+            PointSource::Observation(obs),
             &config.bounds,
             &config.sampling,
             Perturb::default(),
@@ -104,7 +93,7 @@ pub fn yaw_probe(args: &YawProbeArgs) -> anyhow::Result<()> {
             1,
             &points.xyz,
             &points.rgb,
-            &proprioception(&obs, 0),
+            &proprioception(obs, 0),
             None,
             &device,
         )?;
@@ -121,11 +110,11 @@ pub fn yaw_probe(args: &YawProbeArgs) -> anyhow::Result<()> {
         if bin_distance(argmax(&aggregated[2 * bins..]), truth, bins) <= tolerance {
             aggregated_read += 1;
         }
-        for (i, (camera, pixel)) in points.cloud.pixel.iter().enumerate() {
-            let hit = hits[usize::from(*camera)][*pixel as usize];
+        for (i, &pixel) in points.cloud.pixel.iter().enumerate() {
+            let hit = study.hit(pixel);
             let part = hit.map_or("the robot", |k| scene.objects[k].name.as_str());
             *weight_by_part.entry(part.to_string()).or_default() += f64::from(weights[i]);
-            let on = hit == Some(target);
+            let on = hit == Some(study.object);
             let group = if on { &mut object } else { &mut rest };
             group.points += 1;
             group.weight += f64::from(weights[i]);

@@ -14,7 +14,7 @@
 
 use super::import_scan::grouped;
 use super::plane::supporting_plane;
-use crate::data::KeyframeAction;
+use crate::data::{KeyframeAction, PointCloud};
 use crate::geometry::bounds::TABLE_TOP;
 use crate::geometry::{Point, Pose, Quaternion, SceneBounds};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -67,18 +67,50 @@ fn median(points: impl Iterator<Item = [f64; 3]>) -> [f64; 3] {
     })
 }
 
+/// A scan's cloud as the policy takes it: brought into the bounds by [`fit_into_bounds`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FittedScan {
+    /// The cloud, the fit applied.
+    pub cloud: PointCloud,
+    /// The fit (`None`: left as it was).
+    pub fit: Option<BoundsFit>,
+    /// Its points inside the bounds as given, before the fit.
+    pub points_in_bounds: usize,
+}
+
+/// `cloud` brought into `bounds` with `mode`: what the page and `sgrv2 predict` predict on.
+pub fn fit_scan(mut cloud: PointCloud, bounds: &SceneBounds, mode: FitMode) -> FittedScan {
+    let (fit, points_in_bounds) = fit_and_count(&cloud.xyz, bounds, mode);
+    if let Some(fit) = &fit {
+        fit.apply(&mut cloud.xyz);
+    }
+    FittedScan { cloud, fit, points_in_bounds }
+}
+
 /// The fit that brings `xyz` into `bounds`, or `None` when it is in them already (see the module's
 /// rule), has no finite point, or `mode` is [`FitMode::Off`].
 pub fn fit_into_bounds(xyz: &[Point], bounds: &SceneBounds, mode: FitMode) -> Option<BoundsFit> {
-    if mode == FitMode::Off {
-        return None;
-    }
+    fit_and_count(xyz, bounds, mode).0
+}
+
+/// [`fit_into_bounds`] and the number of points inside `bounds` as given.
+fn fit_and_count(xyz: &[Point], bounds: &SceneBounds, mode: FitMode) -> (Option<BoundsFit>, usize) {
     let finite: Vec<[f64; 3]> =
         xyz.iter().filter(|p| p.iter().all(|c| c.is_finite())).map(|p| p.map(f64::from)).collect();
-    if finite.is_empty() {
-        return None;
-    }
     let inside = finite.iter().filter(|p| bounds.contains(**p)).count();
+    if mode == FitMode::Off || finite.is_empty() {
+        return (None, inside);
+    }
+    (fit_finite(&finite, inside, bounds, mode), inside)
+}
+
+/// The fit of the finite points `finite`, `inside` of them inside `bounds`.
+fn fit_finite(
+    finite: &[[f64; 3]],
+    inside: usize,
+    bounds: &SceneBounds,
+    mode: FitMode,
+) -> Option<BoundsFit> {
     if inside >= FIT_MIN_INSIDE_POINTS
         && inside as f64 >= FIT_MIN_INSIDE_FRACTION * finite.len() as f64
     {
@@ -86,7 +118,7 @@ pub fn fit_into_bounds(xyz: &[Point], bounds: &SceneBounds, mode: FitMode) -> Op
     }
     let centre = bounds.centre();
     let plane = match mode {
-        FitMode::Level => supporting_plane(&finite),
+        FitMode::Level => supporting_plane(finite),
         FitMode::Move | FitMode::Off => None,
     };
     let Some(plane) = plane else {
@@ -115,29 +147,22 @@ pub fn fit_into_bounds(xyz: &[Point], bounds: &SceneBounds, mode: FitMode) -> Op
 impl BoundsFit {
     /// Moves points into the bounds' frame.
     pub fn apply(&self, xyz: &mut [Point]) {
-        for p in xyz {
-            *p = self.apply_position(p.map(f64::from)).map(|c| c as f32);
-        }
+        move_points(&self.transform, xyz);
     }
 
     /// Moves points back to the scan's own frame.
     pub fn undo(&self, xyz: &mut [Point]) {
-        for p in xyz {
-            *p = self.undo_position(p.map(f64::from)).map(|c| c as f32);
-        }
+        move_points(&self.transform.inverse(), xyz);
     }
 
     /// A position of the scan's frame in the bounds' frame.
     pub fn apply_position(&self, p: [f64; 3]) -> [f64; 3] {
-        let r = self.transform.rotation.rotate(p);
-        std::array::from_fn(|a| r[a] + self.transform.position[a])
+        move_position(&self.transform.to_matrix(), p)
     }
 
     /// A position of the bounds' frame (a predicted keyframe) in the scan's own frame.
     pub fn undo_position(&self, p: [f64; 3]) -> [f64; 3] {
-        let scan = self.transform.inverse();
-        let r = scan.rotation.rotate(p);
-        std::array::from_fn(|a| r[a] + scan.position[a])
+        move_position(&self.transform.inverse().to_matrix(), p)
     }
 
     /// A predicted keyframe in the scan's own frame: its position and orientation taken back; the
@@ -153,6 +178,19 @@ impl BoundsFit {
     pub fn undo_matrix(&self) -> [f64; 16] {
         let m = self.transform.inverse().to_matrix();
         std::array::from_fn(|i| m[i % 4][i / 4])
+    }
+}
+
+/// `p` moved by the homogeneous matrix `m` (row-major).
+fn move_position(m: &[[f64; 4]; 4], p: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|r| m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3])
+}
+
+/// Every point moved by `pose`, its matrix made once.
+fn move_points(pose: &Pose, xyz: &mut [Point]) {
+    let m = pose.to_matrix();
+    for p in xyz {
+        *p = move_position(&m, p.map(f64::from)).map(|c| c as f32);
     }
 }
 

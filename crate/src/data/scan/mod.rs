@@ -17,7 +17,7 @@ pub mod zip_archive;
 
 pub use camera_json::{ScanCamera, ScanDepth, parse_camera_json};
 pub use cloud_file::{CloudFile, GREY};
-pub use fit::{BoundsFit, FitMode, Levelled, fit_into_bounds};
+pub use fit::{BoundsFit, FitMode, FittedScan, Levelled, fit_into_bounds, fit_scan};
 pub use import_scan::{ACCEPTED_SCANS, Scan, import_scan, import_scan_with};
 pub use jpeg::decode_rgb_jpeg;
 pub use pcd::read_pcd;
