@@ -3,6 +3,7 @@
 
 use super::augment::Augmentation;
 use super::error::TrainError;
+use super::loss::{DENSE_TEMPERATURE_OTHERS, Dense};
 use crate::policy::PolicyConfig;
 use serde::{Deserialize, Serialize};
 
@@ -27,10 +28,19 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Dense supervision.
     pub dense: bool,
+    /// Temperature of the dense rotation / gripper / collision weights `softmax(-d_i / t)`, in the
+    /// network's normalized units (authors: 0.3).
+    #[serde(default = "authors_dense_temperature_others")]
+    pub dense_temperature_others: f64,
     /// Demo augmentation (every 10th frame a start).
     pub demo_augmentation: bool,
     /// SE(3) perturbation and colour drop.
     pub augmentation: Augmentation,
+}
+
+/// The authors' [`DENSE_TEMPERATURE_OTHERS`], for run folders written before the setting existed.
+fn authors_dense_temperature_others() -> f64 {
+    DENSE_TEMPERATURE_OTHERS
 }
 
 impl TrainConfig {
@@ -48,6 +58,7 @@ impl TrainConfig {
             checkpoint_every: 800,
             seed: 0,
             dense: true,
+            dense_temperature_others: DENSE_TEMPERATURE_OTHERS,
             demo_augmentation: true,
             augmentation: Augmentation::default(),
         }
@@ -72,6 +83,10 @@ impl TrainConfig {
         if !(self.weight_decay.is_finite() && self.weight_decay >= 0.0) {
             return bad("weight_decay", self.weight_decay.to_string(), "must be >= 0");
         }
+        let t = self.dense_temperature_others;
+        if !(t.is_finite() && t > 0.0) {
+            return bad("dense_temperature_others", t.to_string(), "must be a positive number");
+        }
         if !(0.0..=1.0).contains(&a.colour_drop) {
             return bad("augmentation.colour_drop", a.colour_drop.to_string(), "must be in [0, 1]");
         }
@@ -89,6 +104,14 @@ impl TrainConfig {
             );
         }
         Ok(())
+    }
+
+    /// The per-point terms of the loss these settings ask for.
+    pub fn dense_loss(&self) -> Dense {
+        match self.dense {
+            true => Dense::On { temperature_others: self.dense_temperature_others },
+            false => Dense::Off,
+        }
     }
 
     /// The learning rate at `step`: linear warm-up to `lr`, then a cosine down to 0.

@@ -1,7 +1,7 @@
 //! The training loss of SGRv2's keyframe control: `300 * L1(translation)` plus cross-entropies of the
 //! aggregated rotation (x, y, z), gripper and collision probabilities (`-log(max(p_gt, 1e-7))`), and
 //! with dense supervision the same terms per point, weighted by `softmax(-d_i / 0.1)` (translation) and
-//! `softmax(-d_i / 0.3)` (the rest), `d_i` being the distance from point i's predicted target to the
+//! `softmax(-d_i / 0.3)` (the rest; the temperature is a training setting), `d_i` being the distance from point i's predicted target to the
 //! truth in normalized units.
 
 use crate::model::SgrV2Output;
@@ -14,7 +14,7 @@ pub const TRANSLATION_WEIGHT: f64 = 300.0;
 const EPSILON: f64 = 1e-7;
 /// Temperature of the dense translation weights.
 pub const DENSE_TEMPERATURE_TRANSLATION: f64 = 0.1;
-/// Temperature of the dense rotation / gripper / collision weights.
+/// The authors' temperature of the dense rotation / gripper / collision weights.
 pub const DENSE_TEMPERATURE_OTHERS: f64 = 0.3;
 
 /// The targets of a batch.
@@ -73,11 +73,24 @@ fn point_nll(probs: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
     nll(probs.gather(2, index).reshape([b, n]))
 }
 
-/// The loss of `out` against `targets`; `dense` adds the per-point terms.
+/// Which per-point terms the loss adds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Dense {
+    /// None (the "no dense supervision" ablation).
+    Off,
+    /// Dense supervision, the rotation / gripper / collision terms weighted by
+    /// `softmax(-d_i / temperature_others)`.
+    On {
+        /// The temperature of those weights (authors: [`DENSE_TEMPERATURE_OTHERS`]).
+        temperature_others: f64,
+    },
+}
+
+/// The loss of `out` against `targets`, with the per-point terms `dense` names.
 ///
 /// # Shapes
 /// `out` of a batch of `B` clouds of `N` points; targets as [`Targets`] -> scalars `[1]`.
-pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: bool) -> Loss {
+pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: Dense) -> Loss {
     let [b, n, _] = out.point_targets.dims();
     let translation =
         (out.translation.clone() - targets.translation.clone()).abs().mean() * TRANSLATION_WEIGHT;
@@ -90,12 +103,12 @@ pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: bool) -> L
         .unwrap_or_else(|| Tensor::zeros([1], &out.translation.device()));
     let gripper = aggregated_ce(out.gripper_probs.clone(), targets.gripper.clone());
     let collision = aggregated_ce(out.collision_probs.clone(), targets.collision.clone());
-    let (dense_translation, dense_others) = if dense {
+    let (dense_translation, dense_others) = if let Dense::On { temperature_others } = dense {
         let truth = targets.translation.clone().reshape([b, 1, 3]);
         let error = out.point_targets.clone() - truth; // [B, N, 3]
         let distance = error.clone().powf_scalar(2.0).sum_dim(2).sqrt().reshape([b, n]).detach();
         let w_t = softmax(distance.clone().neg() / DENSE_TEMPERATURE_TRANSLATION, 1);
-        let w_o = softmax(distance.neg() / DENSE_TEMPERATURE_OTHERS, 1);
+        let w_o = softmax(distance.neg() / temperature_others, 1);
         let l1 = error.abs().mean_dim(2).reshape([b, n]); // [B, N]
         let dense_t = (l1 * w_t).sum_dim(1).mean() * TRANSLATION_WEIGHT;
         let probs = &out.point_probs;
@@ -117,4 +130,70 @@ pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: bool) -> L
         + dense_translation.clone()
         + dense_others.clone();
     Loss { total, translation, rotation, gripper, collision, dense_translation, dense_others }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::heads::PointProbs;
+
+    fn floats<const D: usize>(v: Vec<f32>, shape: [usize; D]) -> Tensor<D> {
+        Tensor::from_data(TensorData::new(v, shape), &Device::default())
+    }
+
+    fn ints<const D: usize>(v: Vec<i32>, shape: [usize; D]) -> Tensor<D, Int> {
+        Tensor::from_data(TensorData::new(v, shape), &Device::default())
+    }
+
+    /// Two points, bins = 2: point 0 votes exactly at the truth with every probability right, point 1
+    /// votes `far` away with every probability one half.
+    fn two_points(far: f32) -> (SgrV2Output, Targets) {
+        // Each group's class 0 is the truth: point 0 gives it 1, point 1 gives it 0.5.
+        let group = || floats(vec![1.0, 0.0, 0.5, 0.5], [1, 2, 2]);
+        let out = SgrV2Output {
+            translation: floats(vec![0.0; 3], [1, 3]),
+            rotation_probs: floats(vec![1.0, 0.0, 1.0, 0.0, 1.0, 0.0], [1, 3, 2]),
+            gripper_probs: floats(vec![1.0, 0.0], [1, 2]),
+            collision_probs: floats(vec![1.0, 0.0], [1, 2]),
+            point_targets: floats(vec![0.0, 0.0, 0.0, far, 0.0, 0.0], [1, 2, 3]),
+            point_weights_translation: floats(vec![0.5, 0.5], [1, 2]),
+            point_weights_rotation: floats(vec![0.5, 0.5], [1, 2]),
+            point_weights_gripper: floats(vec![0.5, 0.5], [1, 2]),
+            point_weights_collision: floats(vec![0.5, 0.5], [1, 2]),
+            point_probs: PointProbs {
+                rotation: vec![group(), group(), group()],
+                gripper: group(),
+                collision: group(),
+            },
+        };
+        let targets = Targets {
+            translation: floats(vec![0.0; 3], [1, 3]),
+            bins: ints(vec![0, 0, 0], [1, 3]),
+            gripper: ints(vec![0], [1]),
+            collision: ints(vec![0], [1]),
+        };
+        (out, targets)
+    }
+
+    fn dense_others(far: f32, dense: Dense) -> f64 {
+        let (out, targets) = two_points(far);
+        let v: f32 = loss(&out, &targets, 2, dense).dense_others.into_scalar();
+        f64::from(v)
+    }
+
+    #[test]
+    fn the_dense_terms_weight_each_point_by_its_vote_distance_at_the_temperature_asked() {
+        // Point 1 carries 5 groups of -ln 0.5 and the weight e^(-d/t) / (1 + e^(-d/t)).
+        let expected = |t: f64| {
+            let w = (-0.3 / t).exp() / (1.0 + (-0.3 / t).exp());
+            w * 5.0 * std::f64::consts::LN_2
+        };
+        for t in [DENSE_TEMPERATURE_OTHERS, 0.1, 0.03] {
+            let got = dense_others(0.3, Dense::On { temperature_others: t });
+            assert!((got - expected(t)).abs() < 1e-5, "temperature {t}: {got} vs {}", expected(t));
+        }
+        // A sharper temperature moves the term onto the point that votes at the truth.
+        assert!(expected(0.1) < expected(DENSE_TEMPERATURE_OTHERS) / 5.0);
+        assert_eq!(dense_others(0.3, Dense::Off), 0.0);
+    }
 }

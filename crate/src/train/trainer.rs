@@ -194,7 +194,7 @@ pub fn train_on(
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
             let (input, targets) = batch_tensors(&batch, &config.policy, &device)?;
             let out = model.forward(&input);
-            let l = loss(&out, &targets, bins, config.dense);
+            let l = loss(&out, &targets, bins, config.dense_loss());
             let lr = config.learning_rate(step);
             let line = StepLog {
                 step,

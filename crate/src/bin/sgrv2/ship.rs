@@ -10,7 +10,8 @@ use anyhow::Context;
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
 use sgrv2::policy::Policy;
 use sgrv2::sim::task_by_name;
-use sgrv2::train::StepLog;
+use sgrv2::train::loss::DENSE_TEMPERATURE_OTHERS;
+use sgrv2::train::{StepLog, TrainConfig};
 use sgrv2::train::{last_checkpoints, read_log, wall_seconds};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
@@ -71,7 +72,7 @@ fn card(
     hashes: &[(&str, String)],
 ) -> anyhow::Result<String> {
     let config = std::fs::read_to_string(run.join("train_config.json"))?;
-    let config: sgrv2::train::TrainConfig = serde_json::from_str(&config)?;
+    let config: TrainConfig = serde_json::from_str(&config)?;
     let description = task_by_name(task).map_or("", |t| t.description());
     let (m, last) = (&eval.model, &eval.last_5_checkpoints);
     let offline = &m.policies[0].offline;
@@ -98,7 +99,7 @@ fn card(
         config.lr,
         config.warmup,
         config.weight_decay,
-        if config.dense { "on" } else { "off" },
+        dense_supervision(&config),
         if config.demo_augmentation { "on" } else { "off" },
         config.seed
     )?;
@@ -216,4 +217,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         out.join("README.md").display()
     );
     Ok(())
+}
+
+/// The card's words for the dense supervision: on or off, and its rotation / gripper / collision
+/// temperature where it is not the authors'.
+fn dense_supervision(config: &TrainConfig) -> String {
+    let t = config.dense_temperature_others;
+    match config.dense {
+        false => "off".into(),
+        true if t == DENSE_TEMPERATURE_OTHERS => "on".into(),
+        true => format!(
+            "on (rotation / gripper / collision temperature {t}, authors {DENSE_TEMPERATURE_OTHERS})"
+        ),
+    }
 }

@@ -91,6 +91,10 @@ pub struct Args {
     /// Largest translation of the SE(3) perturbation per axis in metres (authors: 0.125).
     #[arg(long)]
     perturb_translation: Option<f64>,
+    /// Temperature of the dense rotation / gripper / collision weights `softmax(-d / t)`, in
+    /// normalized units (authors: 0.3).
+    #[arg(long)]
+    dense_temperature: Option<f64>,
     /// The rotation label under the yaw perturbation.
     #[arg(long, value_enum, default_value_t = YawLabel::Expert)]
     yaw_label: YawLabel,
@@ -141,6 +145,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_demo_augmentation: false,
         perturb_yaw: None,
         perturb_translation: None,
+        dense_temperature: None,
         yaw_label: YawLabel::Expert,
         out,
         resume,
@@ -183,6 +188,7 @@ impl Args {
             ("warmup", self.warmup.map(|v| v.to_string())),
             ("checkpoint-every", self.checkpoint_every.map(|v| v.to_string())),
             ("points", self.points.map(|v| v.to_string())),
+            ("dense-temperature", self.dense_temperature.map(|v| v.to_string())),
         ];
         for (name, value) in numbers {
             if let Some(value) = value {
@@ -237,6 +243,9 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     config.dense = args.ablation != Ablation::NoDense;
     config.seed = args.seed;
+    if let Some(t) = args.dense_temperature {
+        config.dense_temperature_others = t;
+    }
     config.demo_augmentation = !args.no_demo_augmentation;
     if args.no_augmentation {
         config.augmentation = Augmentation::none();
