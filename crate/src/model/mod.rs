@@ -1,7 +1,8 @@
 //! The SGRv2 network in burn: presets, the PointNeXt blocks (one file each), the action heads, the
 //! index plan that FPS / ball query / 3-NN compute in plain Rust before the tensor forward, and its
-//! weights under the authors' state-dict names ([`weights`]). Uses [`crate::geometry`] alone; the
-//! policy around the network (preprocessing, decoding, the model folder) is [`crate::policy`].
+//! weights under the authors' state-dict names ([`weights`]); the semantic branch's 2-D encoders
+//! ([`semantic`]). Uses [`crate::geometry`] alone; the policy around the network (preprocessing,
+//! decoding, the model folder) is [`crate::policy`].
 
 pub mod activation;
 pub mod config;
@@ -18,6 +19,7 @@ pub mod local_aggregation;
 pub mod params;
 pub mod plan;
 pub mod seg_head;
+pub mod semantic;
 pub mod set_abstraction;
 pub mod sgrv2;
 #[cfg(feature = "parity")]

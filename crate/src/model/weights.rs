@@ -10,7 +10,7 @@
 
 use super::{ModelError, SgrV2};
 use burn::store::{
-    ApplyError, BurnToPyTorchAdapter, FloatCastAdapter, ModuleAdapter, ModuleSnapshot,
+    ApplyError, ApplyResult, BurnToPyTorchAdapter, FloatCastAdapter, ModuleAdapter, ModuleSnapshot,
     PyTorchToBurnAdapter, SafetensorsStore,
 };
 use burn::tensor::DType;
@@ -87,18 +87,30 @@ pub fn load_weights(
     let result = model
         .load_from(&mut store)
         .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
+    load_report(&result, file, to_authors_name, <[usize]>::to_vec)
+}
+
+/// The report of a load whose `result` burn-store gave, or the error that names `file` and every
+/// tensor at fault: missing, or of the wrong shape. `name` turns our tensor paths into the file's
+/// names, `layout` our shapes into the file's.
+pub(crate) fn load_report(
+    result: &ApplyResult,
+    file: &str,
+    name: impl Fn(&str) -> String,
+    layout: impl Fn(&[usize]) -> Vec<usize>,
+) -> Result<LoadReport, ModelError> {
     let mut problems = Vec::new();
     if !result.missing.is_empty() {
-        let names: Vec<String> = result.missing.iter().map(|(p, _)| to_authors_name(p)).collect();
+        let names: Vec<String> = result.missing.iter().map(|(p, _)| name(p)).collect();
         problems.push(format!("missing {} tensor(s): {}", names.len(), names.join(", ")));
     }
     for error in &result.errors {
         problems.push(match error {
             ApplyError::ShapeMismatch { path, expected, found } => format!(
                 "tensor `{}` has shape {:?}, the network needs {:?}",
-                to_authors_name(path),
-                found.to_vec(),
-                expected.to_vec()
+                name(path),
+                layout(found),
+                layout(expected)
             ),
             other => other.to_string(),
         });
@@ -106,7 +118,7 @@ pub fn load_weights(
     if !problems.is_empty() {
         return Err(ModelError::Weights { file: file.into(), reason: problems.join("; ") });
     }
-    Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused })
+    Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused.clone() })
 }
 
 /// Saves `model`'s weights as safetensors bytes under the authors' names.

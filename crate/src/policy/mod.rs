@@ -6,6 +6,8 @@
 //! - [`preprocess`]: the one crop -> sample -> normalize, which training calls too.
 //! - [`prediction`]: the prediction, its stage timings, and why one fails.
 //! - [`predict`]: the [`Policy`] and its one prediction core, read back synchronously or not.
+//! - [`imagenet`]: a camera image -> a 2-D encoder's input, torchvision's ImageNet way (resizing as
+//!   PIL does in [`resample`]).
 //! - [`folder`]: the model folder (`config.json` + `model.safetensors`), from bytes or a directory.
 //!
 //! [`Observation`]: crate::data::Observation
@@ -13,9 +15,11 @@
 
 pub mod config;
 pub mod folder;
+pub mod imagenet;
 pub mod predict;
 pub mod prediction;
 pub mod preprocess;
+pub mod resample;
 
 pub use config::PolicyConfig;
 pub use predict::{Policy, read_sync};

@@ -1,0 +1,149 @@
+//! torchvision's MobileNetV2 weights, read from torchvision's own `.pth` (a `torch.save`d state
+//! dict, 314 entries) by burn-store's PyTorch reader, under torchvision's names.
+//!
+//! Our names differ from torchvision's only inside a block: its `nn.Sequential` indices
+//! (`conv.0` ... `conv.3`, which shift when a block has no expansion, as `features.1` has not) are
+//! our `expand`, `depthwise`, `project` and `project_bn`, and a `Conv2dNormActivation`'s `.0` / `.1`
+//! our `conv` / `bn`; `classifier.1` (after the dropout) is our `classifier`. [`TORCHVISION_TO_OURS`]
+//! and [`OURS_TO_TORCHVISION`] are the whole table. burn-store's PyTorch adapter transposes the
+//! `Linear` weight and renames BatchNorm's `weight` / `bias`; the 52 `num_batches_tracked` are not
+//! needed.
+//!
+//! burn-store reads a checkpoint from a path only (its reader keeps the file open and reads each
+//! tensor's storage lazily; from memory it reads a bare pickle without tensors), so the loader is
+//! native-only.
+
+use regex::Regex;
+use std::sync::OnceLock;
+
+#[cfg(not(target_arch = "wasm32"))]
+use {
+    super::MobileNetV2,
+    crate::model::{
+        ModelError,
+        weights::{LoadReport, load_report},
+    },
+    burn::store::{ModuleSnapshot, PytorchStore},
+};
+
+/// torchvision's names -> ours, applied in order (regex, replacement).
+pub const TORCHVISION_TO_OURS: &[(&str, &str)] = &[
+    // `features[1]` has no expansion: its Sequential starts with the depthwise block.
+    (r"^features\.1\.conv\.0\.", "features.1.depthwise."),
+    (r"^features\.1\.conv\.1\.", "features.1.project."),
+    (r"^features\.1\.conv\.2\.", "features.1.project_bn."),
+    (r"^(features\.\d+)\.conv\.0\.", "$1.expand."),
+    (r"^(features\.\d+)\.conv\.1\.", "$1.depthwise."),
+    (r"^(features\.\d+)\.conv\.2\.", "$1.project."),
+    (r"^(features\.\d+)\.conv\.3\.", "$1.project_bn."),
+    (r"^classifier\.1\.", "classifier."),
+    // `Conv2dNormActivation(conv, bn, ReLU6)`.
+    (r"\.0\.weight$", ".conv.weight"),
+    (r"\.1\.(weight|bias|running_mean|running_var|num_batches_tracked)$", ".bn.$1"),
+];
+
+/// Ours (as burn names them, BatchNorm's `gamma` / `beta` included) -> torchvision's, in order.
+pub const OURS_TO_TORCHVISION: &[(&str, &str)] = &[
+    (r"\.gamma$", ".weight"),
+    (r"\.beta$", ".bias"),
+    (r"\.conv\.weight$", ".0.weight"),
+    (r"\.bn\.", ".1."),
+    (r"^features\.1\.depthwise\.", "features.1.conv.0."),
+    (r"^features\.1\.project\.", "features.1.conv.1."),
+    (r"^features\.1\.project_bn\.", "features.1.conv.2."),
+    (r"\.expand\.", ".conv.0."),
+    (r"\.depthwise\.", ".conv.1."),
+    (r"\.project\.", ".conv.2."),
+    (r"\.project_bn\.", ".conv.3."),
+    (r"^classifier\.", "classifier.1."),
+];
+
+fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
+    table.iter().filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to))).collect()
+}
+
+fn ours_to_torchvision() -> &'static [(Regex, &'static str)] {
+    static TABLE: OnceLock<Vec<(Regex, &'static str)>> = OnceLock::new();
+    TABLE.get_or_init(|| compiled(OURS_TO_TORCHVISION))
+}
+
+/// torchvision's state-dict name of one of our tensor paths.
+pub fn to_torchvision_name(path: &str) -> String {
+    ours_to_torchvision()
+        .iter()
+        .fold(path.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
+}
+
+/// Loads torchvision's `.pth` at `path` into `model`. Fails, naming the file and every tensor at
+/// fault by torchvision's name, when the file cannot be read as a PyTorch checkpoint, lacks one of
+/// the network's tensors or holds one of the wrong shape (shapes in torchvision's layout); tensors
+/// the network does not use (`num_batches_tracked`) are listed in the report.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn load_pth_file(
+    model: &mut MobileNetV2,
+    path: &std::path::Path,
+) -> Result<LoadReport, ModelError> {
+    let file = path.display().to_string();
+    let mut store = TORCHVISION_TO_OURS
+        .iter()
+        .fold(PytorchStore::from_file(path), |s, (from, to)| s.with_key_remapping(*from, *to))
+        .map_indices_contiguous(false)
+        .allow_partial(true)
+        .validate(false);
+    let result = model
+        .load_from(&mut store)
+        .map_err(|e| ModelError::Weights { file: file.clone(), reason: e.to_string() })?;
+    // torchvision's layout: burn-store has transposed the (only) 2-D tensor, the `Linear` weight.
+    let torch_layout = |shape: &[usize]| -> Vec<usize> {
+        if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
+    };
+    load_report(&result, &file, to_torchvision_name, torch_layout)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::MobileNetV2;
+    use super::*;
+    use burn::prelude::*;
+    use burn::store::ModuleSnapshot;
+
+    fn torchvision_to_ours(name: &str) -> String {
+        compiled(TORCHVISION_TO_OURS)
+            .iter()
+            .fold(name.to_string(), |n, (re, to)| re.replace_all(&n, *to).into_owned())
+    }
+
+    #[test]
+    fn the_name_tables_compile_and_invert_each_other_over_the_whole_network() {
+        assert_eq!(compiled(TORCHVISION_TO_OURS).len(), TORCHVISION_TO_OURS.len());
+        assert_eq!(compiled(OURS_TO_TORCHVISION).len(), OURS_TO_TORCHVISION.len());
+        let model = MobileNetV2::new(&Device::flex());
+        let paths: Vec<String> =
+            model.collect(None, None, true).into_iter().map(|t| t.name).collect();
+        // 314 state-dict entries less the 52 `num_batches_tracked`.
+        assert_eq!(paths.len(), 262);
+        for ours in &paths {
+            let theirs = to_torchvision_name(ours);
+            let back = torchvision_to_ours(&theirs)
+                .replace(".bn.weight", ".bn.gamma")
+                .replace(".bn.bias", ".bn.beta")
+                .replace("project_bn.weight", "project_bn.gamma")
+                .replace("project_bn.bias", "project_bn.beta");
+            assert_eq!(&back, ours, "via {theirs}");
+        }
+        for (ours, theirs) in [
+            ("features.0.conv.weight", "features.0.0.weight"),
+            ("features.0.bn.running_var", "features.0.1.running_var"),
+            ("features.1.depthwise.conv.weight", "features.1.conv.0.0.weight"),
+            ("features.1.project.weight", "features.1.conv.1.weight"),
+            ("features.1.project_bn.gamma", "features.1.conv.2.weight"),
+            ("features.2.expand.bn.beta", "features.2.conv.0.1.bias"),
+            ("features.17.depthwise.conv.weight", "features.17.conv.1.0.weight"),
+            ("features.17.project_bn.running_mean", "features.17.conv.3.running_mean"),
+            ("features.18.conv.weight", "features.18.0.weight"),
+            ("classifier.weight", "classifier.1.weight"),
+        ] {
+            assert_eq!(to_torchvision_name(ours), theirs);
+        }
+    }
+}
