@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the demo page as a static site in web/dist (relative paths only: host the folder as it is):
-#   pkg/        the wasm (wasm-pack, release, then npm binaryen's wasm-opt -O1) and its JS glue
+#   pkg/        the wasm (cargo, release; wasm-bindgen; then npm binaryen's wasm-opt -O1) and its JS glue
 #   data/       every shipped model, one sample episode per task (zip), manifest.json (`sgrv2 site`)
 #   *.html/js/css from web/site, and a .gz beside each compressible file for servers that use them.
 # Installs what it needs on a fresh machine (scripts/install-tools.sh --site, npm packages in web/).
@@ -30,9 +30,15 @@ mkdir -p "$dist/pkg"
 step "models, sample episodes, manifest"
 "$CARGO_TARGET_DIR/release/sgrv2" site --out "$dist/data"
 
-step "wasm (wasm-pack, release)"
+step "wasm (cargo, release, then wasm-bindgen)"
 # The release profile the wasm tests use too, so they share one build; wasm-opt drops its line tables.
-wasm-pack build web --release --target web --out-dir pkg --no-typescript --no-opt
+# NOTE: cargo and wasm-bindgen themselves, not `wasm-pack build` (the same two steps): the site then
+# needs no wasm-pack, whose install is 3 of a fresh machine's first-run minutes (the tests still use
+# `wasm-pack test`).
+cargo build -p sgrv2-web --lib --release --target wasm32-unknown-unknown
+rm -rf web/pkg
+wasm-bindgen "$CARGO_TARGET_DIR/wasm32-unknown-unknown/release/sgrv2_web.wasm" \
+  --target web --out-dir web/pkg --no-typescript
 # NOTE: -O1, not -Oz: npm's binaryen runs as JavaScript (one thread). Here -O1 took 86 s and gave 22 MB
 # (4.5 MB gzip) from 34 MB; -Oz on the same module ran for more than 7 minutes.
 step "wasm-opt -O1"

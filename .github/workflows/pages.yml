@@ -26,12 +26,11 @@ jobs:
       - uses: dtolnay/rust-toolchain@stable
         with:
           targets: wasm32-unknown-unknown
-      # The installed wasm-pack and wasm-bindgen-cli and the build folder, keyed by the lockfile: a
+      # The installed wasm-bindgen-cli and the build folder, keyed by the lockfile: a
       # warm run skips about 25 minutes of compiling. The build does not rely on it.
       - uses: actions/cache@v4
         with:
           path: |
-            ~/.cargo/bin/wasm-pack
             ~/.cargo/bin/wasm-bindgen
             ~/.cargo/bin/wasm-bindgen-test-runner
             ~/.cache/sgrv2/target
