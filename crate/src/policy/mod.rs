@@ -8,11 +8,14 @@
 //! - [`predict`]: the [`Policy`] and its one prediction core, read back synchronously or not.
 //! - [`imagenet`]: a camera image -> a 2-D encoder's input, torchvision's ImageNet way (resizing as
 //!   PIL does in [`resample`]).
+//! - [`clip_input`]: the authors' camera image (on `[-1, 1]`) -> the CLIP trunk's input, CLIP's
+//!   normalization and the 128 -> 256 bilinear resize.
 //! - [`folder`]: the model folder (`config.json` + `model.safetensors`), from bytes or a directory.
 //!
 //! [`Observation`]: crate::data::Observation
 //! [`KeyframeAction`]: crate::data::KeyframeAction
 
+pub mod clip_input;
 pub mod config;
 pub mod folder;
 pub mod imagenet;
