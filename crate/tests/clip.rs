@@ -19,7 +19,7 @@ use sgrv2::model::SgrV2Config;
 use sgrv2::model::params::trainable_params;
 use sgrv2::model::semantic::clip_resnet::weights::load_clip_weights;
 use sgrv2::model::semantic::clip_resnet::{Bottleneck, ClipResNet};
-use sgrv2::model::sgrv2::bilinear_resize;
+use sgrv2::model::semantic::resize::bilinear_resize;
 use sgrv2::model::tensor_file::{Array, TensorFile, to_array};
 use sgrv2::model::weights::load_weights;
 use sgrv2::policy::clip_input::clip_input;

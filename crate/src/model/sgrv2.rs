@@ -15,8 +15,6 @@ use super::trace::Trace;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
-use burn::tensor::module::interpolate;
-use burn::tensor::ops::{InterpolateMode, InterpolateOptions};
 
 /// RGB embedding width.
 pub const RGB_CHANNELS: usize = 64;
@@ -45,29 +43,15 @@ pub struct SemanticProjection {
 }
 
 // NOTE: the projection is the first trainable layer of the semantic encoder (2-D trunk ->
-// projection -> bilinear resize -> back-projection to points), which comes with its own issue; here it
-// exists so the authors' semantic state dicts load and their parameter count is matched.
+// projection -> bilinear resize -> back-projection to points). The trunks and the resize exist
+// (`model::semantic`); the wiring into the network is still to come (issue 13), so today it
+// serves the authors' semantic state dicts and their parameter count.
 impl SemanticProjection {
     /// # Shapes
     /// `map: [B, 2048, H, W]` -> `[B, S, H, W]`.
     pub fn forward(&self, map: Tensor<4>) -> Tensor<4> {
         relu(self.conv2d.forward(map))
     }
-}
-
-/// torchvision's `T.Resize(side)` on a square tensor image, which is `F.interpolate(size=[side,
-/// side], mode='bilinear', align_corners=False, antialias=False)`: source coordinate
-/// `max((dst + 0.5) * h / side - 0.5, 0)`, the upper neighbour clamped to the last row (column).
-/// The authors' `resize_transforms` brings the projected map to the camera image's side with it,
-/// and their CLIP input is the image brought to 256 with it.
-///
-/// # Shapes
-/// `map: [B, C, h, h]` -> `[B, C, side, side]`.
-pub fn bilinear_resize(map: Tensor<4>, side: usize) -> Tensor<4> {
-    let options = InterpolateOptions::new(InterpolateMode::Bilinear)
-        .with_align_corners(false)
-        .with_output_size([side, side]);
-    interpolate(map, options)
 }
 
 /// The network.

@@ -6,7 +6,7 @@
 
 use burn::prelude::*;
 
-use crate::model::sgrv2::bilinear_resize;
+use crate::model::semantic::resize::bilinear_resize;
 
 /// CLIP's per-channel mean (RGB, on `[0, 1]`), as the authors write it (Python floats, which
 /// `Normalize` casts to float32).
