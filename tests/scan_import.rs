@@ -1,7 +1,8 @@
 //! The scan importer on real RLBench data from `../shared/rlbench` (read into memory, never written into
 //! the project): a zipped episode imports to the same episode as the folder; one real camera view given
 //! as an RGB-D scan (PNGs + camera JSON) gives the same world points as the episode importer; and a real
-//! cloud written as PLY and PCD, moved out of the workspace, comes back with the fit.
+//! cloud written as PLY and PCD, moved out of the workspace, comes back with the fit. A real
+//! photograph as JPEG (scikit-image's `rocket`, fetched from PyPI) is a scan's colour.
 
 use serde_json::json;
 use sgrv2::data::rlbench::import_episode_dir;
@@ -10,7 +11,7 @@ use sgrv2::data::{
     zip_file_map,
 };
 use sgrv2::geometry::SceneBounds;
-use sgrv2_tests::rlbench_episode;
+use sgrv2_tests::{fetched_asset, rlbench_episode};
 
 const EPISODE_PATH: &str = "reach_target/variation0/episodes/episode0";
 
@@ -191,4 +192,57 @@ fn grouped(n: usize) -> String {
         out.push(d);
     }
     out
+}
+
+#[test]
+fn a_real_photograph_as_jpeg_colours_an_rgbd_scan_as_libjpeg_decodes_it() {
+    let (width, height) = (640u32, 427u32);
+    let mut depth = Vec::new();
+    let mut encoder = png::Encoder::new(&mut depth, width, height);
+    encoder.set_color(png::ColorType::Grayscale);
+    encoder.set_depth(png::BitDepth::Sixteen);
+    let metre = 1000u16.to_be_bytes(); // 16-bit millimetres: a wall 1 m away
+    let pixels = metre.repeat((width * height) as usize);
+    encoder.write_header().unwrap().write_image_data(&pixels).unwrap();
+    let camera = json!({
+        "width": width,
+        "height": height,
+        "intrinsics": [[500.0, 0.0, 320.0], [0.0, 500.0, 213.5], [0.0, 0.0, 1.0]],
+    });
+    let mut files = FileMap::new("drop");
+    files.insert("rocket.jpg", fetched_asset("rocket.jpg"));
+    files.insert("depth.png", depth);
+    files.insert("camera.json", serde_json::to_vec(&camera).unwrap());
+
+    let scan = import_scan(&files).unwrap();
+    assert_eq!(scan.summary(), "RGB-D scan drop/rocket.jpg, 640 x 427, 273,280 points with depth");
+    let Scan::Observation(obs) = &scan else { panic!("{scan:?}") };
+    let image = &obs.cameras[0].rgb;
+    // Pillow 13 (libjpeg-turbo) on the same file: the mean colour, and five pixels (x, y). JPEG
+    // decoders may differ by a level or two in the IDCT and the chroma upsampling.
+    let n = (width * height) as f64;
+    let mean: Vec<f64> = (0..3)
+        .map(|c| image.data.iter().skip(c).step_by(3).map(|&v| f64::from(v)).sum::<f64>() / n)
+        .collect();
+    for (ours, theirs) in mean.iter().zip([52.266, 61.294, 82.271]) {
+        assert!((ours - theirs).abs() < 0.5, "mean colour {mean:?}");
+    }
+    let pillow = [
+        ((0, 0), [17, 33, 58]),
+        ((320, 213), [132, 123, 114]),
+        ((100, 400), [77, 75, 76]),
+        ((639, 426), [83, 61, 37]),
+        ((500, 50), [20, 34, 60]),
+    ];
+    for ((x, y), theirs) in pillow {
+        let i = 3 * (y * width as usize + x);
+        let ours = &image.data[i..i + 3];
+        let off = ours.iter().zip(theirs).map(|(&a, b): (&u8, u8)| a.abs_diff(b)).max().unwrap();
+        assert!(off <= 3, "pixel ({x}, {y}): ours {ours:?}, Pillow's {theirs:?}");
+    }
+    // Every pixel has depth, so the cloud carries the photograph's colours one for one.
+    let cloud = scan.cloud().unwrap();
+    assert_eq!(cloud.len(), 273_280);
+    let centre = cloud.pixel.iter().position(|&(_, p)| p == 213 * width + 320).unwrap();
+    assert_eq!(cloud.rgb[centre].to_vec(), image.data[3 * (213 * 640 + 320)..][..3].to_vec());
 }
