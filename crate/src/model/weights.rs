@@ -39,21 +39,47 @@ pub const OURS_TO_AUTHORS: &[(&str, &str)] = &[
     (r"\.bn\.(weight|bias|running_mean|running_var)$", ".1.$1"),
 ];
 
-fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
-    table.iter().filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to))).collect()
+/// An ordered table of regex renames, `(pattern, replacement)`, compiled on first use: how a
+/// network's tensor paths become a file's names and back.
+pub struct Renames {
+    table: &'static [(&'static str, &'static str)],
+    compiled: OnceLock<Vec<(Regex, &'static str)>>,
 }
 
-fn ours_to_authors() -> &'static [(Regex, &'static str)] {
-    static TABLE: OnceLock<Vec<(Regex, &'static str)>> = OnceLock::new();
-    TABLE.get_or_init(|| compiled(OURS_TO_AUTHORS))
+impl Renames {
+    /// The renames of `table`, applied in its order.
+    pub const fn new(table: &'static [(&'static str, &'static str)]) -> Self {
+        Self { table, compiled: OnceLock::new() }
+    }
+
+    fn compiled(&self) -> &[(Regex, &'static str)] {
+        self.compiled.get_or_init(|| {
+            self.table
+                .iter()
+                .filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to)))
+                .collect()
+        })
+    }
+
+    /// How many of the table's patterns compile (all of them, unless one is malformed).
+    pub fn compiled_len(&self) -> usize {
+        self.compiled().len()
+    }
+
+    /// `name` with every rename applied in order.
+    pub fn apply(&self, name: &str) -> String {
+        self.compiled()
+            .iter()
+            .fold(name.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
+    }
 }
+
+static TO_AUTHORS: Renames = Renames::new(OURS_TO_AUTHORS);
 
 /// The authors' state-dict name of one of our tensor paths (after burn-store's PyTorch adapter has
 /// renamed `gamma` / `beta`).
 pub fn to_authors_name(path: &str) -> String {
-    ours_to_authors()
-        .iter()
-        .fold(path.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
+    TO_AUTHORS.apply(path)
 }
 
 /// What loading did.
@@ -74,8 +100,20 @@ pub fn load_weights(
     bytes: Vec<u8>,
     file: &str,
 ) -> Result<LoadReport, ModelError> {
+    load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name)
+}
+
+/// Loads safetensors `bytes` saved from PyTorch (float16 or float32) into `model`, its names
+/// renamed by `file_to_ours`; errors name `file` and every tensor at fault by `to_file_name`.
+pub(crate) fn load_safetensors(
+    model: &mut impl ModuleSnapshot,
+    bytes: Vec<u8>,
+    file: &str,
+    file_to_ours: &[(&str, &str)],
+    to_file_name: impl Fn(&str) -> String,
+) -> Result<LoadReport, ModelError> {
     let adapter = PyTorchToBurnAdapter.chain(FloatCastAdapter::to(DType::F32));
-    let mut store = AUTHORS_TO_OURS
+    let mut store = file_to_ours
         .iter()
         .fold(SafetensorsStore::from_bytes(Some(bytes)), |s, (from, to)| {
             s.with_key_remapping(*from, *to)
@@ -87,7 +125,7 @@ pub fn load_weights(
     let result = model
         .load_from(&mut store)
         .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
-    load_report(&result, file, to_authors_name, <[usize]>::to_vec)
+    load_report(&result, file, to_file_name, <[usize]>::to_vec)
 }
 
 /// The report of a load whose `result` burn-store gave, or the error that names `file` and every
@@ -170,9 +208,9 @@ mod tests {
 
     #[test]
     fn the_name_tables_compile_and_invert_each_other() {
-        assert_eq!(compiled(AUTHORS_TO_OURS).len(), AUTHORS_TO_OURS.len());
-        assert_eq!(compiled(OURS_TO_AUTHORS).len(), OURS_TO_AUTHORS.len());
-        let theirs = compiled(AUTHORS_TO_OURS);
+        let theirs = Renames::new(AUTHORS_TO_OURS);
+        assert_eq!(theirs.compiled_len(), AUTHORS_TO_OURS.len());
+        assert_eq!(TO_AUTHORS.compiled_len(), OURS_TO_AUTHORS.len());
         for name in [
             "point_network.encoder.encoder.0.0.convs.0.0.bias",
             "point_network.encoder.encoder.1.0.skipconv.0.weight",
@@ -182,9 +220,7 @@ mod tests {
             "f_rot_attention2.linear.bias",
             "downsample_layer_list.0.conv2d.weight",
         ] {
-            let ours = theirs.iter().fold(format!("_sgr_net.module.{name}"), |n, (re, to)| {
-                re.replace_all(&n, *to).into_owned()
-            });
+            let ours = theirs.apply(&format!("_sgr_net.module.{name}"));
             // burn-store's adapters rename BatchNorm's weight / bias; the tables leave them alone.
             assert_eq!(to_authors_name(&ours), name, "via {ours}");
         }

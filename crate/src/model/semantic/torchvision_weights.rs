@@ -13,8 +13,7 @@
 //! tensor's storage lazily; from memory it reads a bare pickle without tensors), so the loader is
 //! native-only.
 
-use regex::Regex;
-use std::sync::OnceLock;
+use crate::model::weights::Renames;
 
 #[cfg(not(target_arch = "wasm32"))]
 use {
@@ -58,20 +57,11 @@ pub const OURS_TO_TORCHVISION: &[(&str, &str)] = &[
     (r"^classifier\.", "classifier.1."),
 ];
 
-fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
-    table.iter().filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to))).collect()
-}
-
-fn ours_to_torchvision() -> &'static [(Regex, &'static str)] {
-    static TABLE: OnceLock<Vec<(Regex, &'static str)>> = OnceLock::new();
-    TABLE.get_or_init(|| compiled(OURS_TO_TORCHVISION))
-}
+static TO_TORCHVISION: Renames = Renames::new(OURS_TO_TORCHVISION);
 
 /// torchvision's state-dict name of one of our tensor paths.
 pub fn to_torchvision_name(path: &str) -> String {
-    ours_to_torchvision()
-        .iter()
-        .fold(path.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
+    TO_TORCHVISION.apply(path)
 }
 
 /// Loads torchvision's `.pth` at `path` into `model`. Fails, naming the file and every tensor at
@@ -108,15 +98,13 @@ mod tests {
     use burn::store::ModuleSnapshot;
 
     fn torchvision_to_ours(name: &str) -> String {
-        compiled(TORCHVISION_TO_OURS)
-            .iter()
-            .fold(name.to_string(), |n, (re, to)| re.replace_all(&n, *to).into_owned())
+        Renames::new(TORCHVISION_TO_OURS).apply(name)
     }
 
     #[test]
     fn the_name_tables_compile_and_invert_each_other_over_the_whole_network() {
-        assert_eq!(compiled(TORCHVISION_TO_OURS).len(), TORCHVISION_TO_OURS.len());
-        assert_eq!(compiled(OURS_TO_TORCHVISION).len(), OURS_TO_TORCHVISION.len());
+        assert_eq!(Renames::new(TORCHVISION_TO_OURS).compiled_len(), TORCHVISION_TO_OURS.len());
+        assert_eq!(TO_TORCHVISION.compiled_len(), OURS_TO_TORCHVISION.len());
         let model = MobileNetV2::new(&Device::flex());
         let paths: Vec<String> =
             model.collect(None, None, true).into_iter().map(|t| t.name).collect();

@@ -10,16 +10,9 @@
 //! `num_batches_tracked` counters, CLIP's unused attention pool (`semantic_model.attnpool.*`) and the
 //! rest of an SGRv2 state dict are not the trunk's, and are listed in the report.
 
-use regex::Regex;
-use std::sync::OnceLock;
-
 use super::ClipResNet;
 use crate::model::ModelError;
-use crate::model::weights::{LoadReport, load_report};
-use burn::store::{
-    FloatCastAdapter, ModuleAdapter, ModuleSnapshot, PyTorchToBurnAdapter, SafetensorsStore,
-};
-use burn::tensor::DType;
+use crate::model::weights::{LoadReport, Renames, load_safetensors};
 
 /// The authors' names -> ours, applied in order (regex, replacement).
 pub const AUTHORS_TO_OURS: &[(&str, &str)] = &[
@@ -39,20 +32,11 @@ pub const OURS_TO_AUTHORS: &[(&str, &str)] = &[
     (r"^", "semantic_model."),
 ];
 
-fn compiled(table: &'static [(&'static str, &'static str)]) -> Vec<(Regex, &'static str)> {
-    table.iter().filter_map(|(from, to)| Regex::new(from).ok().map(|r| (r, *to))).collect()
-}
-
-fn ours_to_authors() -> &'static [(Regex, &'static str)] {
-    static TABLE: OnceLock<Vec<(Regex, &'static str)>> = OnceLock::new();
-    TABLE.get_or_init(|| compiled(OURS_TO_AUTHORS))
-}
+static TO_AUTHORS: Renames = Renames::new(OURS_TO_AUTHORS);
 
 /// The authors' state-dict name of one of the trunk's tensor paths.
 pub fn to_authors_name(path: &str) -> String {
-    ours_to_authors()
-        .iter()
-        .fold(path.to_string(), |name, (re, to)| re.replace_all(&name, *to).into_owned())
+    TO_AUTHORS.apply(path)
 }
 
 /// Loads the trunk from safetensors `bytes` (a whole SGRv2 state dict of the authors', or the trunk
@@ -64,36 +48,24 @@ pub fn load_clip_weights(
     bytes: Vec<u8>,
     file: &str,
 ) -> Result<LoadReport, ModelError> {
-    let adapter = PyTorchToBurnAdapter.chain(FloatCastAdapter::to(DType::F32));
-    let mut store = AUTHORS_TO_OURS
-        .iter()
-        .fold(SafetensorsStore::from_bytes(Some(bytes)), |s, (from, to)| {
-            s.with_key_remapping(*from, *to)
-        })
-        .with_from_adapter(adapter)
-        .allow_partial(true)
-        .validate(false);
-    let result = model
-        .load_from(&mut store)
-        .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
-    load_report(&result, file, to_authors_name, <[usize]>::to_vec)
+    load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use burn::prelude::*;
+    use burn::store::ModuleSnapshot;
+    use regex::Regex;
 
     fn authors_to_ours(name: &str) -> String {
-        compiled(AUTHORS_TO_OURS)
-            .iter()
-            .fold(name.to_string(), |n, (re, to)| re.replace_all(&n, *to).into_owned())
+        Renames::new(AUTHORS_TO_OURS).apply(name)
     }
 
     #[test]
     fn the_name_tables_compile_and_invert_each_other_over_the_whole_trunk() {
-        assert_eq!(compiled(AUTHORS_TO_OURS).len(), AUTHORS_TO_OURS.len());
-        assert_eq!(compiled(OURS_TO_AUTHORS).len(), OURS_TO_AUTHORS.len());
+        assert_eq!(Renames::new(AUTHORS_TO_OURS).compiled_len(), AUTHORS_TO_OURS.len());
+        assert_eq!(TO_AUTHORS.compiled_len(), OURS_TO_AUTHORS.len());
         let model = ClipResNet::new(&Device::flex());
         let paths: Vec<String> =
             model.collect(None, None, true).into_iter().map(|t| t.name).collect();
