@@ -4,9 +4,11 @@
 
 use burn::prelude::*;
 use sgrv2::model::plan::CloudPlan;
+use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array};
 use sgrv2::model::weights::load_weights;
-use sgrv2::model::{NetworkInput, SgrV2Config, Trace};
+use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, SgrV2Config, Trace};
+use sgrv2::policy::semantic_input::trunk_input;
 use sgrv2_tests::repo_root;
 
 fn fixture(name: &str) -> Vec<u8> {
@@ -16,6 +18,28 @@ fn fixture(name: &str) -> Vec<u8> {
 fn max_diff(a: &Array<f32>, b: &Array<f32>) -> f32 {
     assert_eq!(a.values.len(), b.values.len(), "sizes {:?} vs {:?}", a.shape, b.shape);
     a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max)
+}
+
+/// The semantic branch's input from the fixture's camera images and sampled pixels: the trunk's
+/// maps, and the taps of the points' pixels.
+fn semantic_maps(
+    model: &SgrV2,
+    encoder: SemanticEncoder,
+    file: &TensorFile<'_>,
+    device: &Device,
+) -> (Tensor<4>, PixelTaps) {
+    let images = file.floats("input.images", &[]).unwrap().unwrap(); // [B, cameras, 3, H, W]
+    let [b, cameras, _, h, w] = images.shape[..] else { panic!("images {:?}", images.shape) };
+    let images = Tensor::from_data(TensorData::new(images.values, [b * cameras, 3, h, w]), device);
+    let maps = model.semantic_maps(trunk_input(encoder, images)).unwrap();
+    let sample = file.ints("input.sample_index").unwrap().unwrap(); // [B, N]
+    let pixels: Vec<(u8, u32)> = sample
+        .values
+        .iter()
+        .map(|&i| ((i as usize / (h * w)) as u8, (i as usize % (h * w)) as u32))
+        .collect();
+    let [_, _, mh, mw] = maps.dims();
+    (maps, PixelTaps::new(&pixels, b, cameras, [h, w], [mh, mw]).unwrap())
 }
 
 struct Run {
@@ -73,13 +97,19 @@ impl Run {
             assert!(max_diff(&got, &want) <= 1e-6, "three_nn weights {module}");
         }
 
+        let branch = self.config.semantic_encoder.map(|e| semantic_maps(&model, e, &file, &device));
+        let source = match (&branch, &semantic) {
+            (Some((maps, taps)), _) => Some(SemanticSource::Maps(maps.clone(), taps)),
+            (None, Some(s)) => Some(SemanticSource::Features(&s.values)),
+            (None, None) => None,
+        };
         let input = NetworkInput::from_arrays(
             &self.config,
             1,
             &xyz.values,
             &rgb.values,
             &proprio.values,
-            semantic.as_ref().map(|s| s.values.as_slice()),
+            source,
             &device,
         )
         .unwrap();
@@ -87,11 +117,14 @@ impl Run {
         let out = model.forward_traced(&input, &mut trace);
         let mut report = Vec::new();
         for (name, tensor) in &trace.entries {
-            if let Some(want) = file.floats(&format!("debug.feat.{name}"), &[]).unwrap() {
-                report.push((
-                    format!("debug.feat.{name}"),
-                    max_diff(&to_array(tensor.clone()).unwrap(), &want),
-                ));
+            // Most stages are `debug.feat.*`; the branch's projection is `debug.sem.proj`, and the
+            // per-point features it gives the slot are `output.semantic`.
+            let found = ["debug.feat.", "debug.", "output."].iter().find_map(|prefix| {
+                let key = format!("{prefix}{name}");
+                file.floats(&key, &[]).unwrap().map(|want| (key, want))
+            });
+            if let Some((key, want)) = found {
+                report.push((key, max_diff(&to_array(tensor.clone()).unwrap(), &want)));
             }
         }
         for (name, got) in output_arrays(&out).unwrap() {
@@ -143,5 +176,37 @@ fn b_with_semantic_features() {
         ("output.point_targets", 2e-4),
         ("output.point_weights", 2e-6),
         ("debug.feat.sem", 0.0),
+    ]);
+}
+
+#[test]
+fn b_with_the_clip_branch() {
+    // Every output and every stage the fixture stores, at the "tol" column of
+    // `README-semantic.md` (the whole pipeline from the camera images, CLIP included). Stage 0
+    // comes before the fusion and has no row; it gets stage 1's.
+    let config = SgrV2Config::b().with_semantic(SemanticEncoder::Clip);
+    Run::new("sgrv2_b_clip.safetensors", config).check(&[
+        ("output.translation", 6e-5),
+        ("output.rotation_probs", 6e-5),
+        ("output.gripper_probs", 1e-4),
+        ("output.collision_probs", 2e-5),
+        ("output.point_targets", 3e-3),
+        ("output.point_weights", 3e-5),
+        ("output.semantic", 9e-4),
+        ("debug.sem.proj", 1e-3),
+        ("debug.feat.rgb_emb", 2e-6),
+        ("debug.feat.proprio_emb", 2e-6),
+        ("debug.feat.enc.stage0.f", 6e-5),
+        ("debug.feat.enc.stage1.f", 6e-5),
+        ("debug.feat.enc.stage2.f", 3e-4),
+        ("debug.feat.sem.stage", 8e-4),
+        ("debug.feat.enc.stage3.in", 8e-4),
+        ("debug.feat.enc.stage3.f", 2e-3),
+        ("debug.feat.enc.stage4.f", 5e-3),
+        ("debug.feat.dec.fp", 7e-3),
+        ("debug.feat.decoder_out", 7e-3),
+        ("debug.feat.head_out", 2e-2),
+        ("debug.feat.trans_stem", 2e-2),
+        ("debug.feat.rgc_stem", 2e-2),
     ]);
 }

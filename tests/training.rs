@@ -156,3 +156,51 @@ fn settings_that_cannot_train_are_refused_naming_the_field() {
     }
     assert!(!run.exists(), "a refused run left a folder");
 }
+
+#[test]
+fn a_semantic_run_trains_the_projection_and_leaves_the_imagenet_trunk_as_loaded() {
+    use sgrv2::model::semantic::SemanticEncoder;
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut config = config(512, 30, 4);
+    let encoder = SemanticEncoder::MobileNetV2 { layer: 13 };
+    config.policy.network = config.policy.network.clone().with_semantic(encoder);
+    let weights = sgrv2_tests::fetched_asset_path("mobilenet_v2-b0353104.pth");
+    config.semantic_weights = Some(weights.clone());
+    let run = scratch("semantic");
+    let trained = train(&config, &reach_target_set(1), &run, false, |_| {}).unwrap();
+    let mean = |range: std::ops::Range<usize>| {
+        trained.log[range.clone()].iter().map(|l| l.total).sum::<f64>() / range.len() as f64
+    };
+    assert!(mean(25..30) < 0.8 * mean(0..5), "{} -> {}", mean(0..5), mean(25..30));
+    // The trunk is torchvision's, bit for bit; the projection is not what it started as.
+    let device = Device::flex();
+    let mut fresh = config.policy.network.init(&device);
+    fresh.semantic_model.as_mut().unwrap().load_file(&weights).unwrap();
+    let tensors = |m: &sgrv2::model::SgrV2, prefix: &str| -> Vec<(String, Vec<u8>)> {
+        let bytes = sgrv2::model::weights::save_weights(m).unwrap();
+        let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+        let mut named: Vec<(String, Vec<u8>)> = file
+            .tensors()
+            .into_iter()
+            .filter(|(name, _)| name.starts_with(prefix))
+            .map(|(name, view)| (name, view.data().to_vec()))
+            .collect();
+        named.sort();
+        named
+    };
+    let model = &trained.policy.model;
+    let trunk = tensors(model, "semantic_model.");
+    assert_eq!(trunk.len(), tensors(&fresh, "semantic_model.").len());
+    assert!(trunk.len() > 100, "{}", trunk.len());
+    assert!(trunk == tensors(&fresh, "semantic_model."), "the trunk changed in training");
+    let projection = tensors(model, "downsample_layer_list.");
+    assert!(
+        projection != tensors(&fresh, "downsample_layer_list."),
+        "the projection did not train"
+    );
+    // The trained policy predicts from an observation, its trunk included.
+    let task = task_by_name("reach_target").unwrap();
+    let observation = &demonstrate(task, 100).unwrap().episode.frames[0];
+    let prediction = trained.policy.predict(observation, 0).unwrap();
+    assert_eq!(prediction.points.len(), 512);
+}

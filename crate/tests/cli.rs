@@ -113,6 +113,79 @@ fn forward_reproduces_the_parity_fixtures() {
     }
 }
 
+/// `README-semantic.md`'s "tol" column, by output.
+const CLIP_TOLERANCES: [(&str, f32); 7] = [
+    ("translation", 6e-5),
+    ("rotation_probs", 6e-5),
+    ("gripper_probs", 1e-4),
+    ("collision_probs", 2e-5),
+    ("point_targets", 3e-3),
+    ("point_weights_", 3e-5),
+    ("semantic", 9e-4),
+];
+
+#[test]
+fn forward_runs_the_clip_branch_on_the_semantic_fixture() {
+    use sgrv2::model::tensor_file::TensorFile;
+    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference/parity/sgrv2_b_clip.safetensors");
+    let output =
+        std::env::temp_dir().join(format!("sgrv2-forward-clip-{}.safetensors", std::process::id()));
+    let f = fixture.to_str().unwrap();
+    let args = ["forward", "--preset", "b", "--semantic", "clip", "--weights", f, "--input", f];
+    let out = sgrv2(&[&args[..], &["--output", output.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ours_bytes = std::fs::read(&output).unwrap();
+    let theirs_bytes = std::fs::read(&fixture).unwrap();
+    let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
+    let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
+    let mut checked = 0;
+    for name in ours.names() {
+        let (_, tol) = CLIP_TOLERANCES.iter().find(|(p, _)| name.starts_with(p)).unwrap();
+        let a = ours.floats(&name, &[]).unwrap().unwrap();
+        let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
+        assert_eq!(a.shape, b.shape, "{name}");
+        let diff = a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+        assert!(diff <= *tol, "{name}: {diff:e} > {tol:e}");
+        checked += 1;
+    }
+    assert_eq!(checked, 10);
+    std::fs::remove_file(&output).ok();
+    // Without the images, the branch has nothing to run on.
+    let semfeat = fixture.with_file_name("sgrv2_b_nosem.safetensors");
+    let out = sgrv2(&[
+        "forward",
+        "--preset",
+        "b",
+        "--semantic",
+        "clip",
+        "--weights",
+        f,
+        "--input",
+        semfeat.to_str().unwrap(),
+        "--output",
+        output.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("no tensor `images`"), "{err}");
+}
+
+#[test]
+fn info_counts_the_network_and_the_frozen_clip_trunk_apart() {
+    let out = sgrv2(&["info", "--preset", "xl", "--semantic", "clip", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["trainable_parameters"], 42_900_931);
+    assert_eq!(v["frozen_trunk_parameters"], 23_527_264);
+    let out = sgrv2(&["info", "--preset", "xl", "--semantic", "clip"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("attention pool (14789632 parameters)"), "{text}");
+    let out = sgrv2(&["info", "--semantic", "resnet"]);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--semantic resnet: expected `clip` or `mobilenet_v2`"), "{err}");
+}
+
 #[test]
 fn predict_runs_a_model_folder_on_a_real_episode() {
     use burn::prelude::*;

@@ -17,6 +17,7 @@ use burn::tensor::f16;
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use sgrv2::model::SgrV2Config;
 use sgrv2::model::params::trainable_params;
+use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::model::semantic::clip_resnet::weights::load_clip_weights;
 use sgrv2::model::semantic::clip_resnet::{Bottleneck, ClipResNet};
 use sgrv2::model::semantic::resize::bilinear_resize;
@@ -106,7 +107,7 @@ fn the_semantic_pipeline_matches_the_authors_stage_by_stage_within_the_readmes_t
     check(&file, "debug.clip.layer4_allcams", layer4.clone(), 2e-3);
 
     // README steps 6 and 7, and the flattening and gather of steps 10 and 11.
-    let mut network = SgrV2Config::b().with_semantic().init(&device);
+    let mut network = SgrV2Config::b().with_semantic(SemanticEncoder::Clip).init(&device);
     load_weights(&mut network, bytes.clone(), FILE).unwrap();
     let projected = network.downsample_layer_list[0].forward(layer4); // [4, 128, 8, 8]
     check(&file, "debug.sem.proj", projected.clone(), 1e-3);

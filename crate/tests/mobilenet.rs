@@ -141,7 +141,7 @@ fn a_checkpoint_that_does_not_fit_names_the_file_and_the_tensors() {
 
     // One class too many, and a 20th block the file does not have.
     let mut model = MobileNetV2::new(&device);
-    model.classifier = burn::nn::LinearConfig::new(1280, 1001).init(&device);
+    model.classifier = Some(burn::nn::LinearConfig::new(1280, 1001).init(&device));
     model.features.push(FeatureBlock::Conv(ConvBnRelu6::new([1280, 8], 1, 1, 1, &device)));
     let error = load_pth_file(&mut model, &path).unwrap_err().to_string();
     println!("{error}");

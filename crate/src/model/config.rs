@@ -2,6 +2,7 @@
 //! (`pointnext-{s,b,l,xl}`), the semantic slot, and the paper's ablations (Table 3).
 
 use super::error::ModelError;
+use super::semantic::SemanticEncoder;
 use crate::geometry::ROTATION_BINS;
 use burn::prelude::*;
 
@@ -92,6 +93,10 @@ pub struct SgrV2Config {
     /// in the network, as in the parity fixtures and `sgrv2 forward`).
     #[config(default = "Some(2048)")]
     pub semantic_projection: Option<usize>,
+    /// The frozen 2-D encoder whose map the projection reads, or `None` when the map (or the
+    /// per-point features) comes from outside the network.
+    #[config(default = "None")]
+    pub semantic_encoder: Option<SemanticEncoder>,
     /// Width of the segmentation head and the per-point heads.
     #[config(default = 256)]
     pub head_channels: usize,
@@ -222,14 +227,35 @@ impl SgrV2Config {
         if self.semantic_channels == Some(0) {
             return bad("semantic_channels", "0".into(), "use null for no semantic branch");
         }
+        if let Some(encoder) = self.semantic_encoder {
+            let Some(channels) = encoder.channels() else {
+                return bad(
+                    "semantic_encoder",
+                    format!("{encoder:?}"),
+                    "MobileNetV2's `features` has blocks 0 ..= 18",
+                );
+            };
+            if self.semantic_channels.is_none() || self.semantic_projection != Some(channels) {
+                return bad(
+                    "semantic_projection",
+                    format!("{:?}", self.semantic_projection),
+                    &format!(
+                        "the {} encoder's map has {channels} channels, and needs the semantic \
+                         slot (`semantic_channels`)",
+                        encoder.name()
+                    ),
+                );
+            }
+        }
         Ok(())
     }
 
-    /// The same network with the semantic branch: the `2048 -> 4 x width` projection of the 2-D
-    /// encoder's map and the slot after stage 2, as the authors fuse CLIP.
-    pub fn with_semantic(mut self) -> Self {
+    /// The same network with the semantic branch of `encoder`: the frozen trunk, the
+    /// `C -> 4 x width` projection of its map and the slot after stage 2, as the authors fuse CLIP.
+    pub fn with_semantic(mut self, encoder: SemanticEncoder) -> Self {
         self.semantic_channels = Some(4 * self.backbone.width);
-        self.semantic_projection = Some(2048);
+        self.semantic_projection = encoder.channels();
+        self.semantic_encoder = Some(encoder);
         self
     }
 
@@ -238,6 +264,7 @@ impl SgrV2Config {
     pub fn with_semantic_features(mut self) -> Self {
         self.semantic_channels = Some(4 * self.backbone.width);
         self.semantic_projection = None;
+        self.semantic_encoder = None;
         self
     }
 }
@@ -255,6 +282,14 @@ mod tests {
         assert_eq!(xl.backbone.block_radius(4, 0), 0.8);
         assert_eq!(xl.backbone.block_radius(4, 1), 1.6);
         assert_eq!(SgrV2Config::s().backbone.stage_channels(), vec![32, 64, 128, 256, 512]);
-        assert_eq!(SgrV2Config::xl().with_semantic().semantic_channels, Some(256));
+        let xl = SgrV2Config::xl().with_semantic(SemanticEncoder::Clip);
+        assert_eq!(xl.semantic_channels, Some(256));
+        assert!(xl.validate().is_ok());
+        let mut wrong =
+            SgrV2Config::tiny().with_semantic(SemanticEncoder::MobileNetV2 { layer: 13 });
+        assert_eq!(wrong.semantic_projection, Some(96));
+        wrong.semantic_projection = Some(2048);
+        let error = wrong.validate().unwrap_err().to_string();
+        assert!(error.contains("96 channels"), "{error}");
     }
 }

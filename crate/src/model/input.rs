@@ -1,9 +1,11 @@
-//! The network's input for a batch: positions (normalized), colours, proprioception, optional
-//! semantic features, and the index plan computed from the positions.
+//! The network's input for a batch: positions (normalized), colours, proprioception, the semantic
+//! branch's input (per-point features, or the frozen trunk's maps with where each point's pixel
+//! lies in them), and the index plan computed from the positions.
 
 use super::config::SgrV2Config;
 use super::error::ModelError;
 use super::plan::{BatchPlan, CloudPlan};
+use super::semantic::taps::{PixelTaps, TapTensors};
 use crate::geometry::Point;
 use burn::prelude::*;
 
@@ -16,8 +18,8 @@ pub struct NetworkInput {
     pub rgb: Tensor<3>,
     /// `[B, 4]` `[gripper_open, finger_left, finger_right, time]`.
     pub proprio: Tensor<2>,
-    /// `[B, S, N]` per-point semantic features, channel-first.
-    pub semantic: Option<Tensor<3>>,
+    /// The semantic branch's input, for a network with the semantic slot.
+    pub semantic: Option<SemanticInput>,
     /// FPS, ball query and 3-NN of every stage, from `xyz`.
     pub plan: BatchPlan,
 }
@@ -30,11 +32,38 @@ fn expect_len(field: &str, got: usize, expected: usize, shape: &str) -> Result<(
     }
 }
 
+/// The semantic slot's input on the device.
+#[derive(Clone, Debug)]
+#[expect(clippy::large_enum_variant, reason = "one per forward pass")]
+pub enum SemanticInput {
+    /// Per-point features, ready-made: `[B, S, N]`, channel-first.
+    Features(Tensor<3>),
+    /// The frozen trunk's maps `[B * cameras, C, h, w]`, which the network projects and reads at
+    /// each point's pixel (`taps`).
+    Maps {
+        /// The maps.
+        maps: Tensor<4>,
+        /// Where each point's pixel lies in them.
+        taps: TapTensors,
+    },
+}
+
+/// Where the semantic slot's input comes from.
+#[derive(Clone, Debug)]
+#[expect(clippy::large_enum_variant, reason = "one per forward pass")]
+pub enum SemanticSource<'a> {
+    /// Per-point features, flat row-major `[B, S, N]`.
+    Features(&'a [f32]),
+    /// The trunk's maps (`SgrV2::semantic_maps`), `[B * cameras, C, h, w]` on the device, and the
+    /// points' taps in them.
+    Maps(Tensor<4>, &'a PixelTaps),
+}
+
 /// A batch's flat row-major arrays.
 ///
 /// # Shapes
-/// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: `[B, S, N]`.
-#[derive(Clone, Copy, Debug)]
+/// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: as [`SemanticSource`].
+#[derive(Clone, Debug)]
 pub struct BatchArrays<'a> {
     /// Clouds in the batch (`B`).
     pub batch: usize,
@@ -44,23 +73,24 @@ pub struct BatchArrays<'a> {
     pub rgb: &'a [f32],
     /// Proprioception.
     pub proprio: &'a [f32],
-    /// Semantic features, for a network with the semantic branch.
-    pub semantic: Option<&'a [f32]>,
+    /// The semantic slot's input, for a network with the semantic branch.
+    pub semantic: Option<SemanticSource<'a>>,
 }
 
 impl NetworkInput {
     /// Builds the input from flat row-major arrays, and plans FPS / ball query / 3-NN from `xyz`.
-    /// A network with a semantic slot needs `semantic`; one without refuses it.
+    /// A network with a semantic slot needs `semantic` (maps when it has the projection, features
+    /// when it has not); one without refuses it.
     ///
     /// # Shapes
-    /// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: `[B, S, N]`.
+    /// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: as [`SemanticSource`].
     pub fn from_arrays(
         config: &SgrV2Config,
         batch: usize,
         xyz: &[f32],
         rgb: &[f32],
         proprio: &[f32],
-        semantic: Option<&[f32]>,
+        semantic: Option<SemanticSource<'_>>,
         device: &Device,
     ) -> Result<Self, ModelError> {
         let n = points_per_cloud(config, batch, xyz)?;
@@ -106,7 +136,7 @@ impl NetworkInput {
         plans: &[CloudPlan],
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let BatchArrays { batch, xyz, rgb, proprio, semantic } = *arrays;
+        let BatchArrays { batch, xyz, rgb, proprio, ref semantic } = *arrays;
         expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
         expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
         for (field, values) in [("rgb", rgb), ("proprio", proprio)] {
@@ -115,15 +145,7 @@ impl NetworkInput {
                 return Err(ModelError::NonFinite { field: field.into(), index, value });
             }
         }
-        let semantic = match (semantic, config.semantic_channels) {
-            (None, None) => None,
-            (None, Some(channels)) => return Err(ModelError::SemanticMissing { channels }),
-            (Some(_), None) => return Err(ModelError::SemanticWithoutBranch),
-            (Some(s), Some(c)) => {
-                expect_len("semantic", s.len(), batch * c * n, "[B, S, N]")?;
-                Some(Tensor::from_data(TensorData::new(s.to_vec(), [batch, c, n]), device))
-            }
-        };
+        let semantic = semantic_input(config, semantic.as_ref(), batch, n, device)?;
         Ok(Self {
             xyz: Tensor::from_data(TensorData::new(xyz.to_vec(), [batch, n, 3]), device),
             rgb: Tensor::from_data(TensorData::new(rgb.to_vec(), [batch, n, 3]), device),
@@ -131,6 +153,58 @@ impl NetworkInput {
             semantic,
             plan: BatchPlan::new(plans, config.backbone.nsample, device),
         })
+    }
+}
+
+/// The semantic slot's input from `source`, checked against the network: features for a slot fed
+/// from outside, maps (of the projection's channels, with taps of the batch's points) for one with
+/// the projection.
+fn semantic_input(
+    config: &SgrV2Config,
+    source: Option<&SemanticSource<'_>>,
+    batch: usize,
+    n: usize,
+    device: &Device,
+) -> Result<Option<SemanticInput>, ModelError> {
+    let Some(channels) = config.semantic_channels else {
+        return match source {
+            None => Ok(None),
+            Some(_) => Err(ModelError::SemanticWithoutBranch),
+        };
+    };
+    match (source, config.semantic_projection) {
+        (None, _) => Err(ModelError::SemanticMissing { channels }),
+        (Some(SemanticSource::Features(s)), None) => {
+            expect_len("semantic", s.len(), batch * channels * n, "[B, S, N]")?;
+            let data = TensorData::new(s.to_vec(), [batch, channels, n]);
+            Ok(Some(SemanticInput::Features(Tensor::from_data(data, device))))
+        }
+        (Some(SemanticSource::Maps(maps, taps)), Some(input)) => {
+            let [count, c, h, w] = maps.dims();
+            expect_len("semantic maps' channels", c, input, "[B * cameras, C, h, w]")?;
+            expect_len("semantic maps", count, batch * taps.cameras, "[B * cameras, C, h, w]")?;
+            expect_len("semantic taps' clouds", taps.batch, batch, "[B]")?;
+            expect_len("semantic taps' points", taps.points, n, "[N]")?;
+            if taps.map != [h, w] {
+                return Err(ModelError::Config {
+                    field: "semantic taps".into(),
+                    value: format!("{:?}", taps.map),
+                    reason: format!("the maps are {h} x {w}"),
+                });
+            }
+            let taps = taps.to_device(device);
+            Ok(Some(SemanticInput::Maps { maps: maps.clone(), taps }))
+        }
+        (Some(SemanticSource::Features(_)), Some(input)) => Err(ModelError::Config {
+            field: "semantic".into(),
+            value: "per-point features".into(),
+            reason: format!("this network projects a {input}-channel map; give it the maps"),
+        }),
+        (Some(SemanticSource::Maps(..)), None) => Err(ModelError::Config {
+            field: "semantic".into(),
+            value: "maps".into(),
+            reason: "this network has no semantic projection; give it per-point features".into(),
+        }),
     }
 }
 

@@ -30,6 +30,6 @@ pub mod weights;
 pub use config::{AblationConfig, PointNextConfig, SgrV2Config};
 pub use error::ModelError;
 pub use heads::SgrV2Output;
-pub use input::{BatchArrays, NetworkInput};
+pub use input::{BatchArrays, NetworkInput, SemanticInput, SemanticSource};
 pub use sgrv2::SgrV2;
 pub use trace::Trace;

@@ -1,16 +1,19 @@
 //! The SGRv2 network (the authors' `SGRNetwork` with `PointNextLangHierachicalEncoder`,
-//! `PointNextDecoder` and `SegHeadWithNormAct`): RGB and proprioception embeddings, the PointNeXt
-//! encoder-decoder with the semantic slot after stage 2, the segmentation head, and the per-point
-//! action heads with their aggregation.
+//! `PointNextDecoder` and `SegHeadWithNormAct`): RGB and proprioception embeddings, the semantic
+//! branch (the frozen 2-D trunk, the projection of its map, read at each point's pixel), the
+//! PointNeXt encoder-decoder with the semantic slot after stage 2, the segmentation head, and the
+//! per-point action heads with their aggregation.
 
 use super::activation::Activation;
 use super::config::SgrV2Config;
 use super::decoder::Decoder;
 use super::dense::DenseBlock;
 use super::encoder::Encoder;
+use super::error::ModelError;
 use super::heads::{PointHeads, PointHeadsConfig, SgrV2Output};
-use super::input::NetworkInput;
+use super::input::{NetworkInput, SemanticInput};
 use super::seg_head::SegHead;
+use super::semantic::SemanticTrunk;
 use super::trace::Trace;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::prelude::*;
@@ -42,10 +45,6 @@ pub struct SemanticProjection {
     pub conv2d: Conv2d,
 }
 
-// NOTE: the projection is the first trainable layer of the semantic encoder (2-D trunk ->
-// projection -> bilinear resize -> back-projection to points). The trunks and the resize exist
-// (`model::semantic`); the wiring into the network is still to come (issue 13), so today it
-// serves the authors' semantic state dicts and their parameter count.
 impl SemanticProjection {
     /// # Shapes
     /// `map: [B, 2048, H, W]` -> `[B, S, H, W]`.
@@ -67,6 +66,8 @@ pub struct SgrV2 {
     pub heads: PointHeads,
     /// The semantic projection, with the semantic branch.
     pub downsample_layer_list: Vec<SemanticProjection>,
+    /// The frozen 2-D trunk, with a semantic encoder (the authors' `semantic_model`).
+    pub semantic_model: Option<SemanticTrunk>,
     /// The configuration this network was built from.
     #[module(skip)]
     pub config: SgrV2Config,
@@ -115,6 +116,10 @@ impl SgrV2Config {
             }
             .init(device),
             downsample_layer_list,
+            // NOTE: the trunk is frozen (the authors run it under `no_grad` in eval mode): it never
+            // reaches the loss (see `SgrV2::semantic_maps`), so it has no gradient and the
+            // optimizer leaves it alone.
+            semantic_model: self.semantic_encoder.map(|e| e.trunk(device).no_grad()),
             config: self.clone(),
         }
     }
@@ -129,11 +134,50 @@ impl SgrV2 {
         self.forward_traced(input, &mut Trace::off())
     }
 
+    /// The frozen trunk's maps of the cameras' images, what the projection reads. Run it on a
+    /// backend without autodiff (a training run computes them once per sample, with
+    /// `model.valid()`): the trunk then stays in eval mode, as the authors run it.
+    ///
+    /// # Shapes
+    /// `images: [B * cameras, 3, H, W]`, the encoder's own input (`policy::clip_input`,
+    /// `policy::imagenet`) -> `[B * cameras, C, h, w]`.
+    pub fn semantic_maps(&self, images: Tensor<4>) -> Result<Tensor<4>, ModelError> {
+        match &self.semantic_model {
+            Some(trunk) => trunk.feature_map(images),
+            None => Err(ModelError::Config {
+                field: "semantic_encoder".into(),
+                value: "null".into(),
+                reason: "this network has no semantic trunk to run".into(),
+            }),
+        }
+    }
+
+    /// The per-point semantic features: given, or the projected maps read at each point's pixel
+    /// (the authors' projection, upsampling and gather).
+    ///
+    /// # Shapes
+    /// `-> [B, S, N]`.
+    fn semantic_features(&self, input: &NetworkInput, trace: &mut Trace) -> Option<Tensor<3>> {
+        match input.semantic.as_ref()? {
+            SemanticInput::Features(features) => Some(features.clone()),
+            SemanticInput::Maps { maps, taps } => {
+                let projection = self.downsample_layer_list.first()?;
+                let projected = projection.forward(maps.clone()); // [B * cameras, S, h, w]
+                let [m, s, h, w] = projected.dims();
+                trace.record("sem.proj".into(), &projected.clone().reshape([m, s, h * w]));
+                let points = taps.read(projected); // [B, S, N]
+                trace.record("semantic".into(), &points);
+                Some(points)
+            }
+        }
+    }
+
     /// The forward pass, recording intermediates into `trace`.
     ///
     /// # Shapes
-    /// `input.xyz: [B, N, 3]`, `input.rgb: [B, N, 3]`, `input.proprio: [B, 4]`,
-    /// `input.semantic: [B, S, N]` -> [`SgrV2Output`] with `N` points (1 with no decoder).
+    /// `input.xyz: [B, N, 3]`, `input.rgb: [B, N, 3]`, `input.proprio: [B, 4]`, `input.semantic`
+    /// (per-point `[B, S, N]`, or maps `[B * cameras, C, h, w]`) -> [`SgrV2Output`] with `N`
+    /// points (1 with no decoder).
     pub fn forward_traced(&self, input: &NetworkInput, trace: &mut Trace) -> SgrV2Output {
         let [b, n, _] = input.xyz.dims();
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
@@ -144,7 +188,8 @@ impl SgrV2 {
         let features = Tensor::cat(vec![rgb, proprio], 2).swap_dims(1, 2); // [B, 96, N]
 
         let network = &self.point_network;
-        let stages = network.encoder.forward(features, input.semantic.clone(), &input.plan, trace);
+        let semantic = self.semantic_features(input, trace);
+        let stages = network.encoder.forward(features, semantic, &input.plan, trace);
         let (decoded, xyz) = match &network.decoder {
             Some(decoder) => {
                 let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]
@@ -162,8 +207,32 @@ impl SgrV2 {
         self.heads.forward(head.swap_dims(1, 2), xyz, trace)
     }
 
-    /// Trainable parameters (BatchNorm's running statistics are not counted, as in PyTorch).
+    /// Trainable parameters (BatchNorm's running statistics are not counted, as in PyTorch), the
+    /// frozen semantic trunk left out ([`Self::frozen_params`]).
     pub fn trainable_params(&self) -> usize {
-        super::params::trainable_params(self)
+        super::params::trainable_params(&self.without_trunk().0)
+    }
+
+    /// The frozen semantic trunk's parameters (0 without one).
+    pub fn frozen_params(&self) -> usize {
+        self.semantic_model.as_ref().map_or(0, super::params::trainable_params)
+    }
+
+    /// Every tensor as `(state-dict name, shape)`: the authors' names, the trunk's under
+    /// `semantic_model.` with its own (the authors' for CLIP, torchvision's for MobileNetV2).
+    pub fn state_dict_shapes(&self) -> Vec<(String, Vec<usize>)> {
+        let (network, trunk) = self.without_trunk();
+        let mut shapes = super::params::state_dict_shapes(&network);
+        if let Some(trunk) = trunk {
+            shapes.extend(super::params::shapes_named(&trunk, |p| trunk.file_name(p)));
+        }
+        shapes
+    }
+
+    /// The network without its semantic trunk, and the trunk (tensors are shared, not copied).
+    pub fn without_trunk(&self) -> (Self, Option<SemanticTrunk>) {
+        let mut network = self.clone();
+        let trunk = network.semantic_model.take();
+        (network, trunk)
     }
 }

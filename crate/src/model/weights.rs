@@ -19,7 +19,8 @@ use std::sync::OnceLock;
 
 /// The authors' names -> ours, applied in order (regex, replacement).
 pub const AUTHORS_TO_OURS: &[(&str, &str)] = &[
-    // Any wrapper prefix before the network's own top-level names.
+    // Any wrapper prefix before the network's own top-level names (the semantic trunk's entries,
+    // `semantic_model.*`, load through the trunk's own table).
     (
         r"^(?:[A-Za-z0-9_]+\.)*?(point_network|rgb_preprocess|proprio_preprocess|downsample_layer_list|f_[a-z0-9_]+)\.",
         "$1.",
@@ -94,13 +95,52 @@ pub struct LoadReport {
 
 /// Loads weights from safetensors bytes into `model`. Fails, naming every tensor, when the file
 /// lacks one of the network's tensors or holds one of the wrong shape; tensors the network does not
-/// use are listed in the report. `file` names the source in messages.
+/// use are listed in the report. A network with a semantic trunk loads it from the file's
+/// `semantic_model.*` entries, under the trunk's own names. `file` names the source in messages.
 pub fn load_weights(
     model: &mut SgrV2,
     bytes: Vec<u8>,
     file: &str,
 ) -> Result<LoadReport, ModelError> {
-    load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name)
+    let Some(mut trunk) = model.semantic_model.take() else {
+        return load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name);
+    };
+    let trunk_bytes = trunk_entries(&bytes, file);
+    let network = load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name);
+    let trunk_report = trunk_bytes.and_then(|b| trunk.load(b, file));
+    model.semantic_model = Some(trunk);
+    // Both parts' faults in one message.
+    let (network, trunk) = match (network, trunk_report) {
+        (Ok(network), Ok(trunk)) => (network, trunk),
+        (
+            Err(ModelError::Weights { reason: a, .. }),
+            Err(ModelError::Weights { reason: b, .. }),
+        ) if a != b => {
+            return Err(ModelError::Weights { file: file.into(), reason: format!("{a}; {b}") });
+        }
+        (Err(e), _) | (Ok(_), Err(e)) => return Err(e),
+    };
+    let mut unexpected: Vec<String> =
+        network.unexpected.into_iter().filter(|name| !is_trunk_entry(name)).collect();
+    unexpected.extend(trunk.unexpected.into_iter().map(|name| format!("semantic_model.{name}")));
+    Ok(LoadReport { applied: network.applied + trunk.applied, unexpected })
+}
+
+/// Whether `name` is one of the semantic trunk's state-dict entries (`semantic_model.*`, after any
+/// wrapper prefix).
+fn is_trunk_entry(name: &str) -> bool {
+    name.starts_with("semantic_model.") || name.contains(".semantic_model.")
+}
+
+/// The `semantic_model.*` entries of safetensors `bytes`, re-serialized on their own.
+fn trunk_entries(bytes: &[u8], file: &str) -> Result<Vec<u8>, ModelError> {
+    let error = |e: safetensors::SafeTensorError| ModelError::Weights {
+        file: file.into(),
+        reason: format!("not a safetensors file: {e}"),
+    };
+    let parsed = safetensors::SafeTensors::deserialize(bytes).map_err(error)?;
+    let trunk = parsed.tensors().into_iter().filter(|(name, _)| is_trunk_entry(name));
+    safetensors::serialize(trunk, None).map_err(error)
 }
 
 /// Loads safetensors `bytes` saved from PyTorch (float16 or float32) into `model`, its names
@@ -159,15 +199,38 @@ pub(crate) fn load_report(
     Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused.clone() })
 }
 
-/// Saves `model`'s weights as safetensors bytes under the authors' names.
+/// Saves `model`'s weights as safetensors bytes under the authors' names (a semantic trunk under
+/// `semantic_model.` and its own names).
 pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
+    let (network, trunk) = model.without_trunk();
+    let network = save_safetensors(&network, OURS_TO_AUTHORS)?;
+    let Some(trunk) = trunk else { return Ok(network) };
+    let trunk = trunk.save()?;
+    let error = |e: safetensors::SafeTensorError| ModelError::Weights {
+        file: "(saving)".into(),
+        reason: e.to_string(),
+    };
+    let [network, trunk] = [&network, &trunk].map(|b| safetensors::SafeTensors::deserialize(b));
+    let (network, trunk) = (network.map_err(error)?, trunk.map_err(error)?);
+    let mut tensors = network.tensors();
+    tensors.extend(trunk.tensors());
+    tensors.sort_by(|a, b| a.0.cmp(&b.0));
+    safetensors::serialize(tensors, None).map_err(error)
+}
+
+/// `module`'s tensors as safetensors bytes, in PyTorch's layout, named by `ours_to_file` (regex
+/// renames applied in order), in a canonical order.
+pub(crate) fn save_safetensors(
+    module: &impl ModuleSnapshot,
+    ours_to_file: &[(&str, &str)],
+) -> Result<Vec<u8>, ModelError> {
     let error = |e: String| ModelError::Weights { file: "(saving)".into(), reason: e };
-    let mut store = OURS_TO_AUTHORS
+    let mut store = ours_to_file
         .iter()
         .fold(SafetensorsStore::from_bytes(None), |s, (from, to)| s.with_key_remapping(*from, *to))
         .with_to_adapter(BurnToPyTorchAdapter)
         .skip_enum_variants(true);
-    model.save_into(&mut store).map_err(|e| error(e.to_string()))?;
+    module.save_into(&mut store).map_err(|e| error(e.to_string()))?;
     let bytes = store.get_bytes().map_err(|e| error(e.to_string()))?;
     canonical(&bytes).map_err(|e| error(e.to_string()))
 }
@@ -205,6 +268,37 @@ pub fn save_weights_file(model: &SgrV2, path: &std::path::Path) -> Result<(), Mo
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::SgrV2Config;
+    use crate::model::semantic::SemanticEncoder;
+    use burn::prelude::*;
+
+    #[test]
+    fn a_network_with_a_semantic_trunk_saves_and_loads_back_whole() {
+        let device = Device::flex();
+        let config = SgrV2Config::tiny().with_semantic(SemanticEncoder::MobileNetV2 { layer: 6 });
+        let bytes = save_weights(&config.init(&device)).unwrap();
+        let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+        for name in [
+            "semantic_model.features.4.conv.0.0.weight",
+            "semantic_model.features.6.conv.3.running_var",
+            "downsample_layer_list.0.conv2d.weight",
+            "point_network.encoder.encoder.0.0.convs.0.0.weight",
+        ] {
+            assert!(file.names().contains(&name), "{name}");
+        }
+        let mut other = config.init(&device);
+        let report = load_weights(&mut other, bytes.clone(), "m.safetensors").unwrap();
+        assert!(report.unexpected.is_empty(), "{:?}", report.unexpected);
+        assert_eq!(save_weights(&other).unwrap(), bytes);
+        // A file without the trunk names the trunk's tensors it lacks.
+        let error = load_weights(
+            &mut other,
+            save_weights(&SgrV2Config::tiny().with_semantic_features().init(&device)).unwrap(),
+            "plain.safetensors",
+        );
+        let error = error.unwrap_err().to_string();
+        assert!(error.contains("semantic_model.features.0.0.weight"), "{error}");
+    }
 
     #[test]
     fn the_name_tables_compile_and_invert_each_other() {

@@ -48,13 +48,12 @@ impl PolicyConfig {
                 "every axis needs finite min < max",
             );
         }
-        if self.network.semantic_channels.is_some() {
-            // NOTE: the semantic encoder (2-D trunk + back-projection) is not built yet, so a policy
-            // cannot produce the semantic features such a network needs.
+        if self.network.semantic_channels.is_some() && self.network.semantic_encoder.is_none() {
+            // The policy runs the semantic branch from the cameras, so it needs the trunk.
             return bad(
-                "network.semantic_channels",
-                format!("{:?}", self.network.semantic_channels),
-                "the policy has no semantic encoder yet; use a network without the semantic branch",
+                "network.semantic_encoder",
+                "null".into(),
+                "a policy's semantic slot is fed by its 2-D encoder (`clip` or `mobilenet_v2`)",
             );
         }
         Ok(())

@@ -69,6 +69,20 @@ pub fn normalize(image: &RgbImage, device: &Device) -> Tensor<4> {
     Tensor::from_data(TensorData::new(values, shape), device)
 }
 
+/// [`normalize`] of images already on the network's colour scale, `[-1, 1]` (`u8 / 255 * 2 - 1`,
+/// as the authors' `PreprocessAgent` gives the cameras to the network): back to `[0, 1]`, then
+/// `Normalize(MEAN, STD)`. A colour-dropped image (all 0) becomes ImageNet's grey 0.5.
+///
+/// # Shapes
+/// `images: [B, 3, H, W]` -> `[B, 3, H, W]`.
+pub fn normalize_signed(images: Tensor<4>) -> Tensor<4> {
+    let device = images.device();
+    let per_channel =
+        |values: [f32; 3]| Tensor::<1>::from_floats(values, &device).reshape([1, 3, 1, 1]);
+    let unit = images.add_scalar(1.0).div_scalar(2.0); // [B, 3, H, W] on [0, 1]
+    (unit - per_channel(MEAN)) / per_channel(STD)
+}
+
 /// The ImageNet classification input: [`resize_shorter_side`] to [`RESIZE`], [`centre_crop`] to
 /// [`CROP`], [`normalize`].
 ///
@@ -81,6 +95,22 @@ pub fn classification_input(image: &RgbImage, device: &Device) -> Tensor<4> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn signed_images_normalize_as_their_bytes_do() {
+        let device = Device::flex();
+        let image = RgbImage { width: 2, height: 1, data: vec![0, 128, 255, 10, 20, 30] };
+        let signed: Vec<f32> = (0..3)
+            .flat_map(|c| {
+                image.data.iter().skip(c).step_by(3).map(|&v| f32::from(v) / 255.0 * 2.0 - 1.0)
+            })
+            .collect();
+        let signed = Tensor::<1>::from_floats(signed.as_slice(), &device).reshape([1, 3, 1, 2]);
+        let a = normalize_signed(signed).into_data().try_to_vec::<f32>().unwrap();
+        let b = normalize(&image, &device).into_data().try_to_vec::<f32>().unwrap();
+        let error = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+        assert!(error < 1e-5, "{error}");
+    }
 
     #[test]
     fn the_shorter_side_goes_to_the_size_and_the_longer_side_is_truncated() {

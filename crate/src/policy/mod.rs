@@ -10,6 +10,7 @@
 //!   PIL does in [`resample`]).
 //! - [`clip_input`]: the authors' camera image (on `[-1, 1]`) -> the CLIP trunk's input, CLIP's
 //!   normalization and the 128 -> 256 bilinear resize.
+//! - [`semantic_input`]: an observation's cameras -> the semantic trunk's input, by encoder.
 //! - [`folder`]: the model folder (`config.json` + `model.safetensors`), from bytes or a directory.
 //!
 //! [`Observation`]: crate::data::Observation
@@ -23,6 +24,7 @@ pub mod predict;
 pub mod prediction;
 pub mod preprocess;
 pub mod resample;
+pub mod semantic_input;
 
 pub use config::PolicyConfig;
 pub use predict::{Policy, read_sync};

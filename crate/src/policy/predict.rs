@@ -6,10 +6,12 @@
 use super::config::PolicyConfig;
 use super::prediction::{PolicyError, Prediction, StageTimings};
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
+use super::semantic_input::{camera_images, trunk_input};
 use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
+use crate::model::semantic::PixelTaps;
 use crate::model::weights::LoadReport;
-use crate::model::{ModelError, NetworkInput, SgrV2, SgrV2Output};
+use crate::model::{ModelError, NetworkInput, SemanticSource, SgrV2, SgrV2Output};
 use burn::prelude::*;
 use web_time::Instant;
 
@@ -70,6 +72,8 @@ struct Prepared {
     input: NetworkInput,
     crop_and_sampling_ms: f64,
     index_plan_ms: f64,
+    /// The semantic trunk's time, part of the network's.
+    semantic_ms: f64,
 }
 
 /// Drives an asynchronous prediction (or a run of them) to its end, as burn's own synchronous reads
@@ -171,7 +175,7 @@ impl Policy {
                     .map_err(|e| PolicyError::Readback(format!("{e:?}")))?,
             );
         }
-        let network_ms = elapsed_ms(t);
+        let network_ms = prepared.semantic_ms + elapsed_ms(t);
         Ok(self.decode(prepared, raw_from(values), network_ms))
     }
 
@@ -181,16 +185,51 @@ impl Policy {
             preprocess(source, &self.config.bounds, &self.config.sampling, Perturb::default())?;
         let crop_and_sampling_ms = elapsed_ms(t);
         let t = Instant::now();
+        let semantic = self.semantic_maps(source, &points)?;
+        let semantic_ms = elapsed_ms(t);
+        let t = Instant::now();
         let input = NetworkInput::from_arrays(
             &self.config.network,
             1,
             &points.xyz,
             &points.rgb,
             &proprio,
-            None,
+            semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
             &self.device,
         )?;
-        Ok(Prepared { points, input, crop_and_sampling_ms, index_plan_ms: elapsed_ms(t) })
+        let index_plan_ms = elapsed_ms(t);
+        Ok(Prepared { points, input, crop_and_sampling_ms, index_plan_ms, semantic_ms })
+    }
+
+    /// The semantic trunk's maps of the observation's cameras and the taps of the sampled points'
+    /// pixels, for a network with a semantic encoder. A bare point cloud has no images to run it on.
+    fn semantic_maps(
+        &self,
+        source: PointSource<'_>,
+        points: &NetworkPoints,
+    ) -> Result<Option<(Tensor<4>, PixelTaps)>, PolicyError> {
+        let Some(encoder) = self.config.network.semantic_encoder else {
+            return Ok(None);
+        };
+        let observation = match source {
+            PointSource::Observation(observation) => observation,
+            PointSource::Cloud { source, .. } => {
+                return Err(PolicyError::Model(ModelError::Config {
+                    field: "semantic_encoder".into(),
+                    value: encoder.name().into(),
+                    reason: format!(
+                        "{source}: a point cloud without camera images cannot feed this policy's \
+                         semantic branch; use an observation (RGB-D cameras)"
+                    ),
+                }));
+            }
+        };
+        let images = camera_images(observation, false, &self.device)?; // [cameras, 3, H, W]
+        let [cameras, _, height, width] = images.dims();
+        let maps = self.model.semantic_maps(trunk_input(encoder, images))?;
+        let [_, _, h, w] = maps.dims();
+        let taps = PixelTaps::new(&points.cloud.pixel, 1, cameras, [height, width], [h, w])?;
+        Ok(Some((maps, taps)))
     }
 
     fn decode(&self, prepared: Prepared, raw: Raw, network_ms: f64) -> Prediction {

@@ -6,6 +6,7 @@ use super::error::TrainError;
 use super::loss::{DENSE_TEMPERATURE_OTHERS, Dense};
 use crate::policy::PolicyConfig;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// Everything a training run is.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,6 +37,10 @@ pub struct TrainConfig {
     pub demo_augmentation: bool,
     /// SE(3) perturbation and colour drop.
     pub augmentation: Augmentation,
+    /// The frozen semantic trunk's pretrained weights, for a network with a semantic encoder:
+    /// torchvision's `.pth` (MobileNetV2), or safetensors holding `semantic_model.*`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub semantic_weights: Option<PathBuf>,
 }
 
 /// The authors' [`DENSE_TEMPERATURE_OTHERS`], for run folders written before the setting existed.
@@ -61,6 +66,7 @@ impl TrainConfig {
             dense_temperature_others: DENSE_TEMPERATURE_OTHERS,
             demo_augmentation: true,
             augmentation: Augmentation::default(),
+            semantic_weights: None,
         }
     }
 
@@ -76,6 +82,13 @@ impl TrainConfig {
         }
         if self.checkpoint_every == 0 {
             return bad("checkpoint_every", "0".into(), "must be at least 1");
+        }
+        if self.policy.network.semantic_encoder.is_some() && self.semantic_weights.is_none() {
+            return bad(
+                "semantic_weights",
+                "none".into(),
+                "a semantic encoder trains on its pretrained trunk; name its weights file",
+            );
         }
         if !(self.lr.is_finite() && self.lr > 0.0) {
             return bad("lr", self.lr.to_string(), "must be a positive number");

@@ -30,6 +30,12 @@ pub struct Example {
     pub gripper: u8,
     /// 1 = ignore collisions.
     pub collision: u8,
+    /// The sample it was built from (its index in the set).
+    pub sample: usize,
+    /// `[N]` each point's camera and pixel (for the semantic branch).
+    pub pixels: Vec<(u8, u32)>,
+    /// Whether colour drop blanked it (the semantic trunk then sees blank images too).
+    pub colour_dropped: bool,
 }
 
 /// The demonstrations and the samples they imply.
@@ -101,6 +107,9 @@ impl TrainingSet {
             bins: RotationBins::from_quaternion(&action.rotation).0,
             gripper: u8::from(action.gripper_open),
             collision: u8::from(action.ignore_collisions),
+            sample: i,
+            pixels: points.cloud.pixel,
+            colour_dropped: drop_colour,
         })
     }
 }

@@ -9,6 +9,7 @@ pub mod error;
 pub mod loss;
 pub mod plot;
 pub mod run_folder;
+pub mod semantic_cache;
 pub mod trainer;
 
 pub use augment::Augmentation;

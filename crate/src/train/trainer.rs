@@ -12,10 +12,11 @@ use super::run_folder::{
     CheckpointState, StepLog, check_same_settings, checkpoint_dir, checkpoints, read_log,
     save_checkpoint,
 };
+use super::semantic_cache::SemanticCache;
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
 use crate::model::weights::load_weights_file;
-use crate::model::{BatchArrays, ModelError, NetworkInput};
+use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource};
 use crate::policy::{Policy, PolicyConfig};
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -70,18 +71,26 @@ fn draw_batch(
     Ok(Batch { examples, xyz, plans, rng: rng.clone() })
 }
 
-/// Stacks a batch into the network's input and the targets.
+/// Stacks a batch into the network's input and the targets (with the semantic trunk's cached maps
+/// for a network with the semantic branch).
 fn batch_tensors(
     batch: &Batch,
     policy: &PolicyConfig,
+    semantic: Option<&SemanticCache>,
     device: &Device,
 ) -> Result<(NetworkInput, Targets), ModelError> {
     let examples = &batch.examples;
     let b = examples.len();
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
-    let arrays =
-        BatchArrays { batch: b, xyz: &batch.xyz, rgb: &rgb, proprio: &proprio, semantic: None };
+    let semantic = semantic.map(|cache| cache.batch(examples, device)).transpose()?;
+    let arrays = BatchArrays {
+        batch: b,
+        xyz: &batch.xyz,
+        rgb: &rgb,
+        proprio: &proprio,
+        semantic: semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
+    };
     let input = NetworkInput::with_plans(&policy.network, &arrays, &batch.plans, device)?;
     let ints = |v: Vec<i32>, shape: Vec<usize>| TensorData::new(v, shape);
     let targets = Targets {
@@ -145,6 +154,9 @@ pub fn train_on(
     let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init(&device);
+    if let (Some(trunk), Some(path)) = (model.semantic_model.as_mut(), &config.semantic_weights) {
+        trunk.load_file(path)?;
+    }
     let mut optim =
         AdamWConfig::new().with_weight_decay(config.weight_decay as f32).with_epsilon(1e-8).init();
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -172,6 +184,12 @@ pub fn train_on(
         let json = serde_json::to_string(line).map_err(|e| io(&log_path, e))?;
         writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
     }
+    // NOTE: the trunk's maps come from the weights just loaded (or resumed, which are the same:
+    // the trunk never trains), computed once on the inner backend, in eval mode.
+    let semantic = match config.policy.network.semantic_encoder {
+        Some(encoder) => Some(SemanticCache::new(&model.valid(), encoder, set, backend)?),
+        None => None,
+    };
     let sampling = PointSampling { seed: None, ..config.policy.sampling };
     let bins = config.policy.network.rotation_bins;
     let started = Instant::now();
@@ -192,7 +210,8 @@ pub fn train_on(
         });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
-            let (input, targets) = batch_tensors(&batch, &config.policy, &device)?;
+            let (input, targets) =
+                batch_tensors(&batch, &config.policy, semantic.as_ref(), &device)?;
             let out = model.forward(&input);
             let l = loss(&out, &targets, bins, config.dense_loss());
             let lr = config.learning_rate(step);

@@ -1,14 +1,21 @@
 //! `sgrv2 forward`: the network on arrays from a safetensors file, for parity checks against the
 //! authors' PyTorch code. The input holds `xyz [B, N, 3]` (normalized), `rgb [B, N, 3]` (in [-1, 1]),
-//! `proprio [B, 4]` and optionally `semantic [B, S, N]` (names may carry an `input.` prefix), fed
-//! straight to the network; the output holds every aggregated and per-point output.
+//! `proprio [B, 4]`, and for a network with the semantic slot either `semantic [B, S, N]` (per-point
+//! features, fed straight to the slot) or, with `--semantic ENCODER`, the cameras' `images
+//! [B, cameras, 3, H, W]` (in [-1, 1]) and each point's pixel `sample_index [B, N]`
+//! (`(camera * H + row) * W + column`), which the whole semantic branch runs on. Names may carry an `input.`
+//! prefix. The output holds every aggregated and per-point output, and `semantic` (the per-point
+//! features the slot received) when the branch ran.
 
 use crate::info::network_config;
 use crate::options::BackendArg;
 use anyhow::Context;
-use sgrv2::model::NetworkInput;
-use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, write_floats};
+use burn::prelude::*;
+use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
+use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array, write_floats};
 use sgrv2::model::weights::load_weights;
+use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, Trace};
+use sgrv2::policy::semantic_input::trunk_input;
 use std::path::PathBuf;
 use web_time::Instant;
 
@@ -21,6 +28,10 @@ pub struct Args {
     /// A network configuration file (JSON) instead of a preset.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// With the semantic branch of this 2-D encoder (`clip`, the authors', or `mobilenet_v2`),
+    /// run on the input's `images` and `sample_index`.
+    #[arg(long, value_name = "ENCODER")]
+    semantic: Option<String>,
     /// Weights (safetensors, the authors' state-dict names).
     #[arg(long)]
     weights: PathBuf,
@@ -67,6 +78,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
         }
     }
+    if let Some(name) = &args.semantic {
+        let encoder = SemanticEncoder::by_name(name)
+            .with_context(|| format!("--semantic {name}: expected `clip` or `mobilenet_v2`"))?;
+        anyhow::ensure!(
+            semantic.is_none(),
+            "{input_name}: holds per-point `semantic` features; --semantic runs the branch on \
+             `images` instead"
+        );
+        config = config.with_semantic(encoder);
+    }
     let device = args.backend.device()?;
     let mut model = config.init(&device);
     let weights_name = args.weights.display().to_string();
@@ -74,18 +95,31 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         std::fs::read(&args.weights).with_context(|| format!("{weights_name}: cannot read"))?;
     let report = load_weights(&mut model, weights, &weights_name)?;
     let t = Instant::now();
+    let branch = match config.semantic_encoder {
+        Some(encoder) => Some(semantic_branch(&model, encoder, &file, &input_name, &device)?),
+        None => None,
+    };
+    let source = match (&branch, &semantic) {
+        (Some((maps, taps)), _) => Some(SemanticSource::Maps(maps.clone(), taps)),
+        (None, Some(s)) => Some(SemanticSource::Features(&s.values)),
+        (None, None) => None,
+    };
     let input = NetworkInput::from_arrays(
         &config,
         batch,
         &xyz.values,
         &rgb.values,
         &proprio.values,
-        semantic.as_ref().map(|s| s.values.as_slice()),
+        source,
         &device,
     )
     .with_context(|| input_name.clone())?;
-    let out = model.forward(&input);
-    let arrays = output_arrays(&out)?;
+    let mut trace = if branch.is_some() { Trace::on() } else { Trace::off() };
+    let out = model.forward_traced(&input, &mut trace);
+    let mut arrays = output_arrays(&out)?;
+    if let Some(features) = trace.get("semantic") {
+        arrays.push(("semantic".into(), to_array(features.clone())?));
+    }
     let seconds = t.elapsed().as_secs_f64();
     std::fs::write(&args.output, write_floats(&arrays)?)
         .with_context(|| format!("{}: cannot write", args.output.display()))?;
@@ -99,4 +133,47 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.output.display()
     );
     Ok(())
+}
+
+/// The trunk's maps of the input's `images` and the taps of its `sample_index`.
+fn semantic_branch(
+    model: &SgrV2,
+    encoder: SemanticEncoder,
+    file: &TensorFile<'_>,
+    input_name: &str,
+    device: &Device,
+) -> anyhow::Result<(Tensor<4>, PixelTaps)> {
+    let images = file.floats("images", &["input."])?.with_context(|| {
+        format!("{input_name}: no tensor `images` (or `input.images`) for the semantic branch")
+    })?;
+    let [batch, cameras, height, width] = match images.shape.as_slice() {
+        [b, c, 3, h, w] => [*b, *c, *h, *w],
+        other => anyhow::bail!(
+            "{input_name}: `images` has shape {other:?}, expected [B, cameras, 3, H, W]"
+        ),
+    };
+    let sample = ["sample_index", "input.sample_index"]
+        .iter()
+        .find_map(|name| file.ints(name).transpose())
+        .transpose()?
+        .with_context(|| {
+            format!("{input_name}: no tensor `sample_index` for the semantic branch")
+        })?;
+    let per_camera = height * width;
+    let pixels = sample
+        .values
+        .iter()
+        .map(|&i| {
+            let i = usize::try_from(i).ok().filter(|&i| i < cameras * per_camera);
+            let i = i.with_context(|| {
+                format!("{input_name}: `sample_index` holds {i:?}, outside the {cameras} images")
+            })?;
+            Ok(((i / per_camera) as u8, (i % per_camera) as u32))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let data = TensorData::new(images.values, [batch * cameras, 3, height, width]);
+    let maps = model.semantic_maps(trunk_input(encoder, Tensor::from_data(data, device)))?;
+    let [_, _, h, w] = maps.dims();
+    let taps = PixelTaps::new(&pixels, batch, cameras, [height, width], [h, w])?;
+    Ok((maps, taps))
 }

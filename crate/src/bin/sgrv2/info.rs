@@ -4,6 +4,11 @@ use crate::options::BackendArg;
 use anyhow::Context;
 use sgrv2::model::SgrV2Config;
 use sgrv2::model::params::state_dict_shapes;
+use sgrv2::model::semantic::{SemanticEncoder, SemanticTrunk};
+
+/// Parameters of CLIP's attention pool, which the authors' checkpoints carry and their semantic
+/// branch never runs (`README-semantic.md`).
+const CLIP_ATTENTION_POOL: usize = 14_789_632;
 
 /// Arguments of `sgrv2 info`.
 #[derive(clap::Args)]
@@ -11,9 +16,10 @@ pub struct Args {
     /// `xl` (the authors'), `l`, `b`, `s` or `tiny`.
     #[arg(long, default_value = "xl")]
     preset: String,
-    /// With the semantic branch (the `2048 -> 4 x width` projection and the fusion after stage 2).
-    #[arg(long)]
-    semantic: bool,
+    /// With the semantic branch of this 2-D encoder: `clip` (the authors') or `mobilenet_v2` (its
+    /// frozen trunk, the `C -> 4 x width` projection and the fusion after stage 2).
+    #[arg(long, value_name = "ENCODER")]
+    semantic: Option<String>,
     /// A network configuration file (JSON) instead of a preset.
     #[arg(long)]
     config: Option<std::path::PathBuf>,
@@ -66,11 +72,16 @@ fn part(name: &str) -> String {
 /// Runs `sgrv2 info`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut config = network_config(&args.preset, args.config.as_deref())?;
-    if args.semantic {
-        config = config.with_semantic();
+    if let Some(name) = &args.semantic {
+        let encoder = SemanticEncoder::by_name(name)
+            .with_context(|| format!("--semantic {name}: expected `clip` or `mobilenet_v2`"))?;
+        config = config.with_semantic(encoder);
     }
     let model = config.init(&args.backend.device()?);
-    let shapes = state_dict_shapes(&model);
+    // The frozen trunk is counted on its own: it is not trained.
+    let frozen = model.frozen_params();
+    let (network, trunk) = model.without_trunk();
+    let shapes = state_dict_shapes(&network);
     let mut parts: Vec<(String, usize, usize)> = Vec::new();
     for (name, shape) in &shapes {
         let trainable = !name.ends_with(".running_mean") && !name.ends_with(".running_var");
@@ -92,6 +103,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let v = serde_json::json!({
             "config": config,
             "trainable_parameters": trainable,
+            "frozen_trunk_parameters": trunk.as_ref().map(|_| frozen),
             "state_dict_tensors": tensors,
             "parts": parts.iter().map(|(n, c, t)| serde_json::json!({"part": n, "parameters": c, "tensors": t})).collect::<Vec<_>>(),
         });
@@ -124,7 +136,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         outln!("  stage {stage}: {points:>5} points x {c:>4} channels  {blocks}");
     }
     if let Some(s) = config.semantic_channels {
-        outln!("  semantic features: {s} channels, fused after stage 2");
+        match (config.semantic_encoder, config.semantic_projection) {
+            (Some(encoder), Some(c)) => outln!(
+                "  semantic branch: frozen {} trunk, its {c}-channel map projected to {s} channels, \
+                 read at each point's pixel and fused after stage 2",
+                encoder.name()
+            ),
+            _ => outln!("  semantic features: {s} channels, fused after stage 2"),
+        }
     }
     let a = &config.ablation;
     outln!(
@@ -139,5 +158,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         outln!("{name:<44} {count:>12} {t:>8}");
     }
     outln!("{:<44} {trainable:>12} {tensors:>8}", "total (trainable; state-dict tensors)");
+    if let Some(trunk) = &trunk {
+        outln!("{:<44} {frozen:>12}", "frozen 2-D trunk (not trained, not counted above)");
+        if matches!(trunk, SemanticTrunk::Clip(_)) {
+            outln!(
+                "  the authors' checkpoints also carry CLIP's attention pool ({CLIP_ATTENTION_POOL} \
+                 parameters), which the branch never runs"
+            );
+        }
+    }
     Ok(())
 }

@@ -7,6 +7,42 @@ use sgrv2::model::SgrV2Config;
 use sgrv2::sim::{Task, all_tasks, task_by_name};
 
 /// The preset `name` (`xl`, `l`, `b`, `s`, `tiny`); `flag` names the option in the error.
+/// torchvision's ImageNet MobileNetV2 weights, as `scripts/fetch-assets.sh` names them.
+pub const MOBILENET_V2_WEIGHTS: &str = "mobilenet_v2-b0353104.pth";
+
+/// Where `scripts/fetch-assets.sh` puts the third-party file `name`:
+/// `${XDG_CACHE_HOME:-$HOME/.cache}/sgrv2/weights/`.
+pub fn fetched_asset(name: &str) -> std::path::PathBuf {
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .map(std::path::PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(|| std::path::PathBuf::from("/tmp/.cache"));
+    cache.join("sgrv2/weights").join(name)
+}
+
+/// The semantic encoder of `--semantic NAME` (and `--semantic-layer` for MobileNetV2).
+pub fn semantic_encoder(
+    name: &str,
+    layer: Option<usize>,
+) -> anyhow::Result<sgrv2::model::semantic::SemanticEncoder> {
+    use sgrv2::model::semantic::SemanticEncoder;
+    let encoder = SemanticEncoder::by_name(name)
+        .with_context(|| format!("--semantic {name}: expected `clip` or `mobilenet_v2`"))?;
+    match (encoder, layer) {
+        (SemanticEncoder::MobileNetV2 { .. }, Some(layer)) => {
+            let encoder = SemanticEncoder::MobileNetV2 { layer };
+            encoder.channels().with_context(|| {
+                format!("--semantic-layer {layer}: MobileNetV2's `features` has blocks 0 ..= 18")
+            })?;
+            Ok(encoder)
+        }
+        (SemanticEncoder::Clip, Some(_)) => {
+            anyhow::bail!("--semantic-layer: CLIP's branch reads layer 4 only")
+        }
+        (encoder, None) => Ok(encoder),
+    }
+}
+
 pub fn preset(flag: &str, name: &str) -> anyhow::Result<SgrV2Config> {
     SgrV2Config::by_name(name)
         .with_context(|| format!("{flag} {name}: not one of xl, l, b, s, tiny"))

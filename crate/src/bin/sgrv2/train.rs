@@ -6,6 +6,7 @@ use crate::options::BackendArg;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
+use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::PolicyConfig;
 use sgrv2::sim::demonstrate;
 use sgrv2::train::plot::{Series, line_chart, smooth};
@@ -75,6 +76,17 @@ pub struct Args {
     /// Points the network sees (default: the preset's).
     #[arg(long)]
     points: Option<usize>,
+    /// With the semantic branch of this frozen 2-D encoder: `mobilenet_v2` (torchvision's
+    /// ImageNet weights) or `clip` (the authors'; needs their weights in `--semantic-weights`).
+    #[arg(long, value_name = "ENCODER")]
+    semantic: Option<String>,
+    /// MobileNetV2's `features` block the branch reads (default 13: 96 channels at 1/16).
+    #[arg(long)]
+    semantic_layer: Option<usize>,
+    /// The trunk's pretrained weights (default for `mobilenet_v2`: the `.pth` that
+    /// `scripts/fetch-assets.sh` fetches).
+    #[arg(long)]
+    semantic_weights: Option<PathBuf>,
     /// Seed of the weights and the data order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -140,6 +152,9 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         warmup: None,
         checkpoint_every: Some(steps / 25),
         points: None,
+        semantic: None,
+        semantic_layer: None,
+        semantic_weights: None,
         seed: 0,
         no_augmentation: false,
         no_demo_augmentation: false,
@@ -190,7 +205,12 @@ impl Args {
             ("points", self.points.map(|v| v.to_string())),
             ("dense-temperature", self.dense_temperature.map(|v| v.to_string())),
         ];
-        for (name, value) in numbers {
+        let semantic = [
+            ("semantic", self.semantic.clone()),
+            ("semantic-layer", self.semantic_layer.map(|v| v.to_string())),
+            ("semantic-weights", self.semantic_weights.as_ref().map(|p| p.display().to_string())),
+        ];
+        for (name, value) in numbers.into_iter().chain(semantic) {
             if let Some(value) = value {
                 flag(name, value);
             }
@@ -240,7 +260,25 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
         Ablation::UniformWeights => network.ablation.uniform_weights = true,
         Ablation::None | Ablation::NoDense => {}
     }
+    if let Some(name) = &args.semantic {
+        network =
+            network.with_semantic(crate::options::semantic_encoder(name, args.semantic_layer)?);
+    } else if args.semantic_layer.is_some() || args.semantic_weights.is_some() {
+        anyhow::bail!("--semantic-layer and --semantic-weights need --semantic");
+    }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
+    config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
+    {
+        (_, Some(path)) => Some(path.clone()),
+        (Some(SemanticEncoder::MobileNetV2 { .. }), None) => {
+            Some(crate::options::fetched_asset(crate::options::MOBILENET_V2_WEIGHTS))
+        }
+        (Some(SemanticEncoder::Clip), None) => anyhow::bail!(
+            "--semantic clip: CLIP's weights cannot be fetched here; give the authors' in \
+             --semantic-weights (safetensors with `semantic_model.*`)"
+        ),
+        (None, None) => None,
+    };
     config.dense = args.ablation != Ablation::NoDense;
     config.seed = args.seed;
     if let Some(t) = args.dense_temperature {

@@ -139,13 +139,24 @@ impl FeatureBlock {
     }
 }
 
-/// torchvision's MobileNetV2 (3,504,872 parameters).
+/// torchvision's MobileNetV2 (3,504,872 parameters), or the first blocks of its `features` alone
+/// (a trunk, [`MobileNetV2::trunk`]).
 #[derive(Module, Debug)]
 pub struct MobileNetV2 {
-    /// torchvision's `features`, at its indices.
+    /// torchvision's `features`, at its indices (all 19, or a trunk's first ones).
     pub features: Vec<FeatureBlock>,
-    /// torchvision's `classifier[1]` (`classifier[0]` is dropout).
-    pub classifier: Linear,
+    /// torchvision's `classifier[1]` (`classifier[0]` is dropout); a trunk has none.
+    pub classifier: Option<Linear>,
+}
+
+/// The channels out of `features[block]`.
+pub fn block_channels(block: usize) -> Option<usize> {
+    let mut channels = vec![STEM_CHANNELS];
+    for (_, c, n, _) in INVERTED_RESIDUAL_SETTING {
+        channels.extend(std::iter::repeat_n(c, n));
+    }
+    channels.push(LAST_CHANNELS);
+    channels.get(block).copied()
 }
 
 /// The feature maps asked for, and the class scores.
@@ -161,6 +172,14 @@ impl MobileNetV2 {
     /// The network with freshly initialized weights (load torchvision's with
     /// [`super::torchvision_weights`]).
     pub fn new(device: &Device) -> Self {
+        let mut model = Self::trunk(FEATURE_BLOCKS - 1, device);
+        model.classifier = Some(LinearConfig::new(LAST_CHANNELS, CLASSES).init(device));
+        model
+    }
+
+    /// `features[0 ..= through]` alone (`through` at most 18), freshly initialized: the semantic
+    /// branch's frozen encoder, without the blocks and the classifier it never runs.
+    pub fn trunk(through: usize, device: &Device) -> Self {
         let stem = ConvBnRelu6::new([3, STEM_CHANNELS], 3, 2, 1, device);
         let mut features = vec![FeatureBlock::Conv(stem)];
         let mut input = STEM_CHANNELS;
@@ -174,7 +193,8 @@ impl MobileNetV2 {
         }
         let last = ConvBnRelu6::new([input, LAST_CHANNELS], 1, 1, 1, device);
         features.push(FeatureBlock::Conv(last));
-        Self { features, classifier: LinearConfig::new(LAST_CHANNELS, CLASSES).init(device) }
+        features.truncate(through + 1);
+        Self { features, classifier: None }
     }
 
     /// Runs `features[0 ..= through]` (`through` at least every tap), keeping the outputs of the
@@ -188,11 +208,12 @@ impl MobileNetV2 {
         taps: &[usize],
         through: usize,
     ) -> Result<(Vec<Tensor<4>>, Tensor<4>), ModelError> {
-        if let Some(tap) = taps.iter().find(|&&tap| tap >= FEATURE_BLOCKS) {
+        let blocks = self.features.len();
+        if let Some(tap) = taps.iter().chain([&through]).find(|&&tap| tap >= blocks) {
             return Err(ModelError::Config {
                 field: "taps".into(),
                 value: tap.to_string(),
-                reason: format!("MobileNetV2's `features` has blocks 0 ..= {}", FEATURE_BLOCKS - 1),
+                reason: format!("this MobileNetV2's `features` has blocks 0 ..= {}", blocks - 1),
             });
         }
         let mut maps: Vec<Option<Tensor<4>>> = vec![None; taps.len()];
@@ -223,7 +244,8 @@ impl MobileNetV2 {
         Ok(self.run(images, taps, through)?.0)
     }
 
-    /// The whole network: the `features` taps and the ImageNet logits.
+    /// The whole network: the `features` taps and the ImageNet logits. A trunk has no classifier,
+    /// and refuses.
     ///
     /// # Shapes
     /// `images: [B, 3, H, W]` (ImageNet-normalized) -> `features` per tap `[B, C_i, H_i, W_i]`,
@@ -233,10 +255,20 @@ impl MobileNetV2 {
         images: Tensor<4>,
         taps: &[usize],
     ) -> Result<MobileNetV2Output, ModelError> {
+        let Some(classifier) = &self.classifier else {
+            return Err(ModelError::Config {
+                field: "classifier".into(),
+                value: "none".into(),
+                reason: format!(
+                    "a trunk of `features[0 ..= {}]` has no classifier",
+                    self.features.len() - 1
+                ),
+            });
+        };
         let (features, last) = self.run(images, taps, FEATURE_BLOCKS - 1)?; // last: [B, 1280, h, w]
         let [b, c, _, _] = last.dims();
         let pooled = last.mean_dim(3).mean_dim(2).reshape([b, c]); // [B, 1280]
-        Ok(MobileNetV2Output { features, logits: self.classifier.forward(pooled) })
+        Ok(MobileNetV2Output { features, logits: classifier.forward(pooled) })
     }
 }
 
@@ -270,5 +302,23 @@ mod tests {
         let images = Tensor::<4>::zeros([1, 3, 32, 32], &device);
         let error = model.features(images, &[19]).expect_err("no block 19");
         assert!(error.to_string().contains("0 ..= 18"), "{error}");
+    }
+
+    #[test]
+    fn a_trunk_has_its_blocks_alone_and_the_blocks_channels() {
+        let device = Device::flex();
+        let trunk = MobileNetV2::trunk(13, &device);
+        assert_eq!(trunk.features.len(), 14);
+        let images = Tensor::<4>::zeros([1, 3, 128, 128], &device);
+        let maps = trunk.features(images.clone(), &[13]).expect("block 13 is there");
+        assert_eq!(maps[0].dims(), [1, block_channels(13).unwrap(), 8, 8]);
+        assert!(trunk.features(images.clone(), &[14]).is_err());
+        let error = trunk.forward(images, &[6]).expect_err("no classifier");
+        assert!(error.to_string().contains("no classifier"), "{error}");
+        let channels: Vec<_> = [0, 1, 3, 6, 13, 17, 18, 19].map(block_channels).to_vec();
+        assert_eq!(
+            channels,
+            [Some(32), Some(16), Some(24), Some(32), Some(96), Some(320), Some(1280), None]
+        );
     }
 }

@@ -27,6 +27,8 @@ use {
 
 /// torchvision's names -> ours, applied in order (regex, replacement).
 pub const TORCHVISION_TO_OURS: &[(&str, &str)] = &[
+    // The trunk inside an SGRv2 weights file sits under `semantic_model.` (after any wrapper).
+    (r"^(?:[A-Za-z0-9_]+\.)*?semantic_model\.", ""),
     // `features[1]` has no expansion: its Sequential starts with the depthwise block.
     (r"^features\.1\.conv\.0\.", "features.1.depthwise."),
     (r"^features\.1\.conv\.1\.", "features.1.project."),
