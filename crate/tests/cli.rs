@@ -471,3 +471,23 @@ fn a_closed_pipe_ends_the_command_quietly() {
     assert!(out.status.success(), "status {:?}: {stderr}", out.status);
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn study_semantic_layers_probes_each_block_against_colour() {
+    let out = sgrv2(&[
+        "study",
+        "semantic-layers",
+        "--task",
+        "pick_and_lift",
+        "--scenes",
+        "4",
+        "--layers",
+        "3,6",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for row in ["| colour (r, g, b) | 3 |", "| features[3] | 24 |", "| features[6] | 32 |"] {
+        assert!(text.contains(row), "{text}");
+    }
+    assert!(text.contains("block ("), "{text}");
+}

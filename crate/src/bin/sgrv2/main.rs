@@ -19,6 +19,7 @@ mod info;
 mod inspect;
 mod options;
 mod predict;
+mod semantic_layers;
 mod ship;
 mod site;
 mod stdout;

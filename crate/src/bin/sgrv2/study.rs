@@ -26,6 +26,8 @@ pub enum Study {
     /// Which points a trained policy's yaw comes from: the object's or the rest, their rotation
     /// weight and how often each reads the yaw itself.
     YawProbe(crate::yaw_probe::YawProbeArgs),
+    /// Which MobileNetV2 block tells the scene's objects apart at the points (a linear probe).
+    SemanticLayers(crate::semantic_layers::SemanticLayersArgs),
 }
 
 /// Options shared by the studies.
@@ -356,5 +358,6 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
         Study::Demos(args) => demos(args),
         Study::YawCue(args) => crate::yaw_cue::yaw_cue(args),
         Study::YawProbe(args) => crate::yaw_probe::yaw_probe(args),
+        Study::SemanticLayers(args) => crate::semantic_layers::semantic_layers(args),
     }
 }

@@ -80,7 +80,7 @@ pub struct Args {
     /// ImageNet weights) or `clip` (the authors'; needs their weights in `--semantic-weights`).
     #[arg(long, value_name = "ENCODER")]
     semantic: Option<String>,
-    /// MobileNetV2's `features` block the branch reads (default 13: 96 channels at 1/16).
+    /// MobileNetV2's `features` block the branch reads (default 6: 32 channels at 1/8).
     #[arg(long)]
     semantic_layer: Option<usize>,
     /// The trunk's pretrained weights (default for `mobilenet_v2`: the `.pth` that

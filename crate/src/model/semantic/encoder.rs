@@ -13,9 +13,11 @@ use crate::model::weights::{LoadReport, load_safetensors, save_safetensors};
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// The MobileNetV2 block read by default: `features[13]`, 96 channels at 1/16 of the image (8 x 8
-/// for the suite's 128-pixel cameras, like CLIP's `layer4` at the authors' 256).
-pub const MOBILENET_V2_LAYER: usize = 13;
+/// The MobileNetV2 block read by default: `features[6]`, 32 channels at 1/8 of the image (16 x 16
+/// for the suite's 128-pixel cameras). Chosen by `sgrv2 study semantic-layers`: of blocks 3, 6, 10,
+/// 13 (8 x 8, like CLIP's `layer4` at the authors' 256) and 16, it tells the scene's objects apart at
+/// the points best on each task probed (README, "The semantic branch").
+pub const MOBILENET_V2_LAYER: usize = 6;
 
 /// Which 2-D encoder feeds the semantic slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -177,13 +179,13 @@ mod tests {
     #[test]
     fn encoders_have_names_channels_and_a_json_form() {
         let mobilenet = SemanticEncoder::by_name("mobilenet_v2").unwrap();
-        assert_eq!(mobilenet, SemanticEncoder::MobileNetV2 { layer: 13 });
-        assert_eq!(mobilenet.channels(), Some(96));
+        assert_eq!(mobilenet, SemanticEncoder::MobileNetV2 { layer: 6 });
+        assert_eq!(mobilenet.channels(), Some(32));
         assert_eq!(SemanticEncoder::Clip.channels(), Some(2048));
         assert_eq!(SemanticEncoder::MobileNetV2 { layer: 19 }.channels(), None);
         assert_eq!(SemanticEncoder::by_name("resnet"), None);
         let json = serde_json::to_string(&mobilenet).unwrap();
-        assert_eq!(json, r#"{"encoder":"mobilenet_v2","layer":13}"#);
+        assert_eq!(json, r#"{"encoder":"mobilenet_v2","layer":6}"#);
         assert_eq!(
             serde_json::from_str::<SemanticEncoder>(r#"{"encoder":"clip"}"#).unwrap(),
             SemanticEncoder::Clip
