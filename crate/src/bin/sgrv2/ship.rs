@@ -8,6 +8,7 @@ use crate::options::BackendArg;
 use crate::train;
 use anyhow::Context;
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
+use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::Policy;
 use sgrv2::sim::task_by_name;
 use sgrv2::train::loss::DENSE_TEMPERATURE_OTHERS;
@@ -38,6 +39,10 @@ pub struct Args {
     /// Held-out demonstrations for the offline errors (seeds from 200,000).
     #[arg(long, default_value_t = 5)]
     heldout: u64,
+    /// With the semantic branch of this frozen 2-D encoder (`mobilenet_v2`): the run is
+    /// `<runs>/<task>_<encoder>` and the model `<models>/<task>_<encoder>`, beside the geometric one.
+    #[arg(long, value_name = "ENCODER")]
+    semantic: Option<String>,
     #[command(flatten)]
     backend: BackendArg,
 }
@@ -64,6 +69,7 @@ fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
 /// The card of a shipped model.
 fn card(
     task: &str,
+    semantic: Option<&str>,
     run: &Path,
     log: &[StepLog],
     wall: f64,
@@ -77,7 +83,20 @@ fn card(
     let (m, last) = (&eval.model, &eval.last_5_checkpoints);
     let offline = &m.policies[0].offline;
     let mut s = String::new();
-    writeln!(s, "# {task}: SGRv2 `{}` trained on 5 demonstrations\n", config.policy.network.name)?;
+    let network = &config.policy.network;
+    let branch = match (network.semantic_encoder, network.semantic_channels) {
+        (Some(SemanticEncoder::MobileNetV2 { layer }), Some(channels)) => Some(format!(
+            "frozen ImageNet MobileNetV2 `features[0 ..= {layer}]` (torchvision's weights, \
+             `mobilenet_v2-b0353104.pth`), its map projected to {channels} channels, read at each \
+             point's pixel and fused after stage 2"
+        )),
+        (Some(SemanticEncoder::Clip), Some(channels)) => Some(format!(
+            "frozen CLIP ResNet-50 layer 4, projected to {channels} channels, fused after stage 2"
+        )),
+        _ => None,
+    };
+    let with = if branch.is_some() { " with the semantic branch" } else { "" };
+    writeln!(s, "# {task}: SGRv2 `{}`{with} trained on 5 demonstrations\n", network.name)?;
     writeln!(s, "Task: {description}.\n")?;
     writeln!(s, "| | |\n|---|---|")?;
     let data: serde_json::Value = std::fs::read_to_string(run.join("data.json"))
@@ -89,6 +108,9 @@ fn card(
         .map(|a| a.iter().map(|v| v.to_string()).collect())
         .unwrap_or_default();
     writeln!(s, "| training data | suite demonstrations, seeds {} |", seeds.join(", "))?;
+    if let Some(branch) = &branch {
+        writeln!(s, "| semantic branch | {branch} |")?;
+    }
     writeln!(
         s,
         "| recipe | {} steps of batch {}, {} points, AdamW lr {} (warm-up {}, cosine), weight decay {}, \
@@ -163,14 +185,21 @@ fn card(
     }
     writeln!(s, "{}", row("all".into(), &offline.overall))?;
     writeln!(s, "\n![loss curve](loss_curve.svg)\n")?;
+    let (flag, name) = match semantic {
+        Some(e) => (format!(" --semantic {e}"), format!("{task}_{e}")),
+        None => (String::new(), task.to_string()),
+    };
     writeln!(
         s,
-        "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task}\n```\n"
+        "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task}{flag}\n```\n"
     )?;
+    let argv = train::shipped(task, PathBuf::from("runs").join(&name), false, Default::default())
+        .with_semantic(semantic.map(str::to_string))
+        .argv();
     writeln!(
         s,
-        "which runs `{}`, then `sgrv2 eval` on the final model and on `--run runs/{task} --last 5`.",
-        train::shipped_command(task, &PathBuf::from("runs").join(task))
+        "which runs `sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{name} --last 5`.",
+        argv.join(" ")
     )?;
     Ok(s)
 }
@@ -178,10 +207,19 @@ fn card(
 /// Runs `sgrv2 ship`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     crate::options::task(&args.task)?;
-    let run = args.runs.join(&args.task);
+    let name = match &args.semantic {
+        Some(encoder) => {
+            crate::options::semantic_encoder(encoder, None)?;
+            format!("{}_{encoder}", args.task)
+        }
+        None => args.task.clone(),
+    };
+    let run = args.runs.join(&name);
     if !run.join("model").join("model.safetensors").is_file() {
         let resume = run.join("log.jsonl").is_file();
-        train::run(&train::shipped(&args.task, run.clone(), resume, args.backend.clone()))?;
+        let train = train::shipped(&args.task, run.clone(), resume, args.backend.clone())
+            .with_semantic(args.semantic.clone());
+        train::run(&train)?;
     }
     let log = read_log(&run)?;
     let wall = wall_seconds(&log);
@@ -194,7 +232,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
     let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
-    let out = args.models.join(&args.task);
+    let out = args.models.join(&name);
     std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
     // Saved again rather than copied: the weights file in its canonical byte layout.
     Policy::load_dir(&run.join("model"), &args.backend.device()?)?.save_dir(&out)?;
@@ -206,7 +244,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     ];
     std::fs::write(
         out.join("README.md"),
-        card(&args.task, &run, &log, wall, &eval, args.heldout, &hashes)?,
+        card(&args.task, args.semantic.as_deref(), &run, &log, wall, &eval, args.heldout, &hashes)?,
     )?;
     outln!(
         "{}: closed-loop success {:.0} % (last 5 checkpoints {:.1} % +- {:.1}); card in {}",

@@ -168,6 +168,15 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
     }
 }
 
+impl Args {
+    /// The same arguments with the semantic branch of `encoder` (`mobilenet_v2`, `clip`), or
+    /// without one.
+    pub fn with_semantic(mut self, encoder: Option<String>) -> Self {
+        self.semantic = encoder;
+        self
+    }
+}
+
 /// The arguments of `sgrv2 train` that [`shipped`] stands for.
 pub fn shipped_argv(task: &str, out: &Path) -> Vec<String> {
     shipped(task, out.into(), false, BackendArg::default()).argv()
@@ -241,11 +250,6 @@ impl Args {
         }
         argv
     }
-}
-
-/// The command line that [`shipped`] stands for.
-pub fn shipped_command(task: &str, out: &Path) -> String {
-    format!("sgrv2 {}", shipped_argv(task, out).join(" "))
 }
 
 /// The training configuration these arguments describe: the authors' recipe with the overrides.
@@ -422,7 +426,9 @@ mod tests {
 
     #[test]
     fn a_shipped_command_line_parses_back_to_the_same_arguments() {
-        let mut args = shipped("pick_and_lift", "runs/x".into(), true, BackendArg::default());
+        let mut args = shipped("pick_and_lift", "runs/x".into(), true, BackendArg::default())
+            .with_semantic(Some("mobilenet_v2".into()));
+        args.semantic_layer = Some(3);
         args.ablation = Ablation::NoDecoder;
         args.demos = 10;
         args.perturb_yaw = Some(22.5);
@@ -438,5 +444,12 @@ mod tests {
         assert_eq!(parsed.steps, Some(shipped_steps("pick_and_lift")));
         assert_eq!(parsed.checkpoint_every, Some(shipped_steps("pick_and_lift") / 25));
         assert!(parsed.resume);
+        assert_eq!(parsed.semantic.as_deref(), Some("mobilenet_v2"));
+        assert_eq!(parsed.semantic_layer, Some(3));
+        let config = train_config(&parsed).expect("a semantic configuration");
+        let encoder = config.policy.network.semantic_encoder;
+        assert_eq!(encoder, Some(SemanticEncoder::MobileNetV2 { layer: 3 }));
+        let weights = config.semantic_weights.expect("the fetched weights by default");
+        assert!(weights.ends_with("sgrv2/weights/mobilenet_v2-b0353104.pth"), "{weights:?}");
     }
 }
