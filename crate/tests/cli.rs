@@ -491,3 +491,126 @@ fn study_semantic_layers_probes_each_block_against_colour() {
     }
     assert!(text.contains("block ("), "{text}");
 }
+
+/// Runs `sgrv2 forward --preset s` with `weights` on the S fixture's input: the largest difference
+/// of each output from the fixture's, or the error.
+fn forward_s_with(weights: &std::path::Path, preset: &str) -> Result<Vec<(String, f32)>, String> {
+    use sgrv2::model::tensor_file::TensorFile;
+    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference/parity/sgrv2_s_nosem.safetensors");
+    let output = std::env::temp_dir().join(format!(
+        "sgrv2-forward-torch-{}-{}.safetensors",
+        weights.file_name().unwrap().to_string_lossy(),
+        std::process::id()
+    ));
+    let out = sgrv2(&[
+        "forward",
+        "--preset",
+        preset,
+        "--weights",
+        weights.to_str().unwrap(),
+        "--input",
+        fixture.to_str().unwrap(),
+        "--output",
+        output.to_str().unwrap(),
+    ]);
+    if !out.status.success() {
+        return Err(String::from_utf8(out.stderr).unwrap());
+    }
+    let ours_bytes = std::fs::read(&output).unwrap();
+    std::fs::remove_file(&output).ok();
+    let theirs_bytes = std::fs::read(&fixture).unwrap();
+    let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
+    let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
+    Ok(ours
+        .names()
+        .into_iter()
+        .map(|name| {
+            let a = ours.floats(&name, &[]).unwrap().unwrap();
+            let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
+            let diff =
+                a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
+            (name, diff)
+        })
+        .collect())
+}
+
+#[test]
+fn forward_reads_the_authors_pytorch_checkpoints() {
+    let checkpoints = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference/checkpoints");
+    for file in ["s_state_dict.pth", "weights/800/SGR_Agent.pt"] {
+        let diffs = forward_s_with(&checkpoints.join(file), "s").unwrap();
+        assert_eq!(diffs.len(), 9, "{file}");
+        for (name, diff) in diffs {
+            let (_, tol) = TOLERANCES.iter().find(|(p, _)| name.starts_with(p)).unwrap();
+            assert!(diff <= tol[0], "{file} {name}: {diff:e} > {:e}", tol[0]);
+        }
+    }
+    // A truncated checkpoint, a file that is not one, and one of another network.
+    let dir = std::env::temp_dir().join(format!("sgrv2-torch-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let whole = std::fs::read(checkpoints.join("s_state_dict.pth")).unwrap();
+    let truncated = dir.join("truncated.pth");
+    std::fs::write(&truncated, &whole[..whole.len() / 2]).unwrap();
+    let text = dir.join("notes.pth");
+    std::fs::write(&text, "not a checkpoint at all, just some words").unwrap();
+    for bad in [&truncated, &text] {
+        let err = forward_s_with(bad, "s").unwrap_err();
+        assert!(err.contains(bad.to_str().unwrap()), "{err}");
+        assert!(err.contains("not a PyTorch checkpoint"), "{err}");
+    }
+    let err = forward_s_with(&checkpoints.join("s_state_dict.pth"), "b").unwrap_err();
+    assert!(err.contains("s_state_dict.pth"), "{err}");
+    assert!(
+        err.contains(
+            "tensor `point_network.encoder.encoder.1.0.convs.0.0.weight` has shape [32, 35, 1, 1], \
+             the network needs [64, 35, 1, 1]"
+        ),
+        "{err}"
+    );
+    assert!(err.contains("point_network.encoder.encoder.1.1.pwconv.0.1.weight"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn predict_and_eval_run_the_authors_checkpoint_with_its_preset() {
+    let pt = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/reference/checkpoints/weights/800/SGR_Agent.pt");
+    let pt = pt.to_str().unwrap();
+    let out = sgrv2(&[
+        "predict",
+        "--weights",
+        pt,
+        "--preset",
+        "s",
+        episode(0).to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 4096);
+    let out = sgrv2(&[
+        "eval",
+        "--weights",
+        pt,
+        "--preset",
+        "s",
+        "--task",
+        "reach_target",
+        "--episodes",
+        "1",
+        "--heldout",
+        "1",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["policies"][0]["model"].as_str().unwrap().ends_with("SGR_Agent.pt"), "{v}");
+    // The wrong preset names the file and a tensor.
+    let out =
+        sgrv2(&["predict", "--weights", pt, "--preset", "tiny", episode(0).to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("SGR_Agent.pt") && err.contains("has shape"), "{err}");
+}

@@ -6,11 +6,10 @@ use super::closed_loop::{ClosedLoopReport, closed_loop};
 use super::offline::{OfflineReport, offline};
 use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
 use crate::model::ModelError;
-use crate::policy::{Policy, PolicyError};
+use crate::policy::{PolicyError, PolicySource};
 use crate::sim::{DemoError, demonstrate, task_by_name};
 use burn::prelude::Device;
 use serde::Serialize;
-use std::path::PathBuf;
 
 /// What to evaluate on.
 #[derive(Clone, Debug, PartialEq)]
@@ -90,7 +89,7 @@ pub struct EvalProgress<'a> {
 
 /// Evaluates the policy folders `models` with `settings` on `device`, reporting `progress`.
 pub fn evaluate(
-    models: &[PathBuf],
+    models: &[PolicySource],
     settings: &EvalSettings,
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
@@ -108,14 +107,14 @@ pub fn evaluate(
         .collect::<Result<_, _>>()?;
     let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
     let mut policies = Vec::new();
-    for dir in models {
-        let policy = Policy::load_dir(dir, device)?;
+    for source in models {
+        let policy = source.load(device)?;
         let closed = closed_loop(&policy, task, &seeds, |done, total| {
-            progress(EvalProgress { model: dir, episode: done, episodes: total })
+            progress(EvalProgress { model: source.path(), episode: done, episodes: total })
         })?;
         let offline = offline(&policy, &heldout)?;
         policies.push(PolicyReport {
-            model: dir.display().to_string(),
+            model: source.path().display().to_string(),
             closed_loop: closed,
             offline,
         });

@@ -36,6 +36,9 @@ pub const AUTHORS_TO_OURS: &[(&str, &str)] = &[
 /// Ours -> the authors' names, applied in order.
 pub const OURS_TO_AUTHORS: &[(&str, &str)] = &[
     (r"^heads\.", ""),
+    // BatchNorm's burn names, as a load reports a missing one (saving renames them first).
+    (r"\.gamma$", ".weight"),
+    (r"\.beta$", ".bias"),
     (r"\.conv\.(weight|bias)$", ".0.$1"),
     (r"\.bn\.(weight|bias|running_mean|running_var)$", ".1.$1"),
 ];
@@ -242,7 +245,13 @@ fn canonical(bytes: &[u8]) -> Result<Vec<u8>, safetensors::SafeTensorError> {
     safetensors::serialize(parsed.tensors(), None)
 }
 
-/// Loads weights from a safetensors file.
+/// Whether `bytes` look like safetensors: the JSON header's length, then `{`.
+pub fn is_safetensors(bytes: &[u8]) -> bool {
+    bytes.get(8) == Some(&b'{')
+}
+
+/// Loads weights from a file: safetensors, or a PyTorch checkpoint of the authors' (a `torch.save`d
+/// state dict, or their training's `SGR_Agent.pt`; [`super::torch_checkpoint`]).
 #[cfg(not(target_arch = "wasm32"))]
 pub fn load_weights_file(
     model: &mut SgrV2,
@@ -251,7 +260,11 @@ pub fn load_weights_file(
     let shown = path.display().to_string();
     let bytes = std::fs::read(path)
         .map_err(|e| ModelError::Weights { file: shown.clone(), reason: e.to_string() })?;
-    load_weights(model, bytes, &shown)
+    if is_safetensors(&bytes) {
+        load_weights(model, bytes, &shown)
+    } else {
+        super::torch_checkpoint::load_torch_file(model, path)
+    }
 }
 
 /// Saves weights to a safetensors file.

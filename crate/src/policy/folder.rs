@@ -1,5 +1,7 @@
 //! The model folder: `config.json` (a [`PolicyConfig`]) and `model.safetensors` (the weights under the
-//! authors' state-dict names), read from bytes (the page fetches them) or from a directory.
+//! authors' state-dict names), read from bytes (the page fetches them) or from a directory; or,
+//! natively, a weights file on its own (the authors' PyTorch checkpoints included) with a
+//! configuration given beside it ([`PolicySource`]).
 
 use super::config::PolicyConfig;
 use super::predict::Policy;
@@ -55,5 +57,44 @@ impl Policy {
         })?;
         std::fs::write(&path, config).map_err(|e| io(&path, e))?;
         crate::model::weights::save_weights_file(&self.model, &dir.join("model.safetensors"))
+    }
+}
+
+/// Where a policy comes from, natively.
+#[cfg(not(target_arch = "wasm32"))]
+#[derive(Clone, Debug, PartialEq)]
+pub enum PolicySource {
+    /// A model folder (`config.json` + `model.safetensors`).
+    Folder(std::path::PathBuf),
+    /// A weights file (safetensors, or the authors' `.pth` / `SGR_Agent.pt`) with its configuration.
+    Weights {
+        /// The file.
+        file: std::path::PathBuf,
+        /// The network, bounds and sampling it is run with.
+        config: Box<PolicyConfig>,
+    },
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl PolicySource {
+    /// The folder or file, for reports and messages.
+    pub fn path(&self) -> &std::path::Path {
+        match self {
+            Self::Folder(dir) => dir,
+            Self::Weights { file, .. } => file,
+        }
+    }
+
+    /// The policy on `device`.
+    pub fn load(&self, device: &Device) -> Result<Policy, ModelError> {
+        match self {
+            Self::Folder(dir) => Policy::load_dir(dir, device),
+            Self::Weights { file, config } => {
+                let mut policy = Policy::new(config.as_ref().clone(), device)?;
+                let report = crate::model::weights::load_weights_file(&mut policy.model, file)?;
+                policy.load_report = Some(report);
+                Ok(policy)
+            }
+        }
     }
 }

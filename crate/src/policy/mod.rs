@@ -27,6 +27,8 @@ pub mod resample;
 pub mod semantic_input;
 
 pub use config::PolicyConfig;
+#[cfg(not(target_arch = "wasm32"))]
+pub use folder::PolicySource;
 pub use predict::{Policy, read_sync};
 pub use prediction::{PolicyError, Prediction, StageTimings};
 pub use preprocess::{NetworkPoints, Perturb, PointSource, preprocess};

@@ -2,20 +2,20 @@
 //! the training seeds) and offline errors on held-out demonstrations; with `--run RUN --last 5`, the
 //! paper's protocol (the mean over the run's last 5 checkpoints). A table, or `--json`.
 
-use crate::options::BackendArg;
+use crate::options::{BackendArg, ModelArg};
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate};
+use sgrv2::policy::PolicySource;
 use sgrv2::train::last_checkpoints;
 use std::path::PathBuf;
 
 /// Arguments of `sgrv2 eval`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A policy folder (`config.json`, `model.safetensors`).
-    #[arg(long, required_unless_present = "run")]
-    model: Option<PathBuf>,
+    #[command(flatten)]
+    model: ModelArg,
     /// A training run folder: evaluate its last `--last` checkpoints and report their mean.
-    #[arg(long, conflicts_with = "model")]
+    #[arg(long, conflicts_with_all = ["model", "weights"])]
     run: Option<PathBuf>,
     /// Checkpoints averaged with `--run` (the paper: 5).
     #[arg(long, default_value_t = 5)]
@@ -89,10 +89,10 @@ fn table(r: &EvalReport) {
     }
 }
 
-/// Evaluates the policy folders `models` with `settings` on `backend`, with a progress bar unless
+/// Evaluates the policies `models` with `settings` on `backend`, with a progress bar unless
 /// `quiet`.
 pub fn evaluate_with_progress(
-    models: &[PathBuf],
+    models: &[PolicySource],
     settings: &EvalSettings,
     backend: &BackendArg,
     quiet: bool,
@@ -115,10 +115,12 @@ pub fn evaluate_with_progress(
 
 /// Runs `sgrv2 eval`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let models: Vec<PathBuf> = match (&args.model, &args.run) {
-        (Some(m), _) => vec![m.clone()],
-        (None, Some(run)) => last_checkpoints(run, args.last)?,
-        (None, None) => anyhow::bail!("give --model or --run"),
+    let models: Vec<PolicySource> = match (args.model.source()?, &args.run) {
+        (Some(source), _) => vec![source],
+        (None, Some(run)) => {
+            last_checkpoints(run, args.last)?.into_iter().map(PolicySource::Folder).collect()
+        }
+        (None, None) => anyhow::bail!("give --model, --weights or --run"),
     };
     let settings = EvalSettings {
         task: args.task.clone(),

@@ -13,7 +13,7 @@ use anyhow::Context;
 use burn::prelude::*;
 use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array, write_floats};
-use sgrv2::model::weights::load_weights;
+use sgrv2::model::weights::load_weights_file;
 use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, Trace};
 use sgrv2::policy::semantic_input::trunk_input;
 use std::path::PathBuf;
@@ -32,7 +32,8 @@ pub struct Args {
     /// run on the input's `images` and `sample_index`.
     #[arg(long, value_name = "ENCODER")]
     semantic: Option<String>,
-    /// Weights (safetensors, the authors' state-dict names).
+    /// Weights under the authors' state-dict names: safetensors, or their PyTorch checkpoint (a
+    /// `torch.save`d state dict, or their training's `SGR_Agent.pt`).
     #[arg(long)]
     weights: PathBuf,
     /// Input arrays (safetensors).
@@ -90,10 +91,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let device = args.backend.device()?;
     let mut model = config.init(&device);
-    let weights_name = args.weights.display().to_string();
-    let weights =
-        std::fs::read(&args.weights).with_context(|| format!("{weights_name}: cannot read"))?;
-    let report = load_weights(&mut model, weights, &weights_name)?;
+    let report = load_weights_file(&mut model, &args.weights)?;
     let t = Instant::now();
     let branch = match config.semantic_encoder {
         Some(encoder) => Some(semantic_branch(&model, encoder, &file, &input_name, &device)?),

@@ -94,3 +94,41 @@ impl BackendArg {
         }
     }
 }
+
+/// A policy on the command line: a model folder, or a weights file with the network it fits.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ModelArg {
+    /// A model folder (`config.json`, `model.safetensors`).
+    #[arg(long, conflicts_with = "weights")]
+    pub model: Option<std::path::PathBuf>,
+    /// A weights file instead: safetensors, or the authors' PyTorch checkpoint (a `torch.save`d
+    /// state dict, or their training's `SGR_Agent.pt`), run with `--preset` / `--network-config`
+    /// and the authors' bounds and sampling.
+    #[arg(long)]
+    pub weights: Option<std::path::PathBuf>,
+    /// The network of `--weights`: `xl` (the authors'), `l`, `b`, `s` or `tiny`.
+    #[arg(long, default_value = "xl")]
+    pub preset: String,
+    /// The network of `--weights` as a configuration file (JSON) instead of a preset.
+    #[arg(long)]
+    pub network_config: Option<std::path::PathBuf>,
+}
+
+impl ModelArg {
+    /// Where the policy comes from, if given.
+    pub fn source(&self) -> anyhow::Result<Option<sgrv2::policy::PolicySource>> {
+        use sgrv2::policy::{PolicyConfig, PolicySource};
+        Ok(match (&self.model, &self.weights) {
+            (Some(dir), _) => Some(PolicySource::Folder(dir.clone())),
+            (None, Some(file)) => {
+                let network =
+                    crate::info::network_config(&self.preset, self.network_config.as_deref())?;
+                Some(PolicySource::Weights {
+                    file: file.clone(),
+                    config: Box::new(PolicyConfig::new(network)),
+                })
+            }
+            (None, None) => None,
+        })
+    }
+}

@@ -41,9 +41,8 @@ impl From<FitArg> for FitMode {
 /// Arguments of `sgrv2 predict`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A model folder: `config.json` and `model.safetensors`.
-    #[arg(long)]
-    model: PathBuf,
+    #[command(flatten)]
+    model: crate::options::ModelArg,
     /// What the page takes: an RLBench episode folder or zip, a .ply or .pcd cloud, the colour and
     /// depth images and camera .json of an RGB-D scan, or a folder holding one of these.
     #[arg(required = true, num_args = 1..)]
@@ -208,7 +207,8 @@ fn input_files(inputs: &[PathBuf]) -> anyhow::Result<FileMap> {
 /// Runs `sgrv2 predict`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let device = args.backend.device()?;
-    let policy = Policy::load_dir(&args.model, &device)?;
+    let source = args.model.source()?.context("give --model DIR, or --weights FILE")?;
+    let policy = source.load(&device)?;
     let files = input_files(&args.input)?;
     let scan = import_scan(&files)?;
     let summary = scan.summary();

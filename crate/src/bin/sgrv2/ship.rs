@@ -9,7 +9,7 @@ use crate::train;
 use anyhow::Context;
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
 use sgrv2::model::semantic::SemanticEncoder;
-use sgrv2::policy::Policy;
+use sgrv2::policy::{Policy, PolicySource};
 use sgrv2::sim::task_by_name;
 use sgrv2::train::loss::DENSE_TEMPERATURE_OTHERS;
 use sgrv2::train::{StepLog, TrainConfig};
@@ -227,9 +227,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     eprintln!("evaluating {} ...", run.display());
     let settings =
         EvalSettings { heldout: args.heldout, ..EvalSettings::new(&args.task, args.episodes) };
-    let model = evaluate_with_progress(&[run.join("model")], &settings, &args.backend, false)?;
+    let model = [PolicySource::Folder(run.join("model"))];
+    let model = evaluate_with_progress(&model, &settings, &args.backend, false)?;
     let settings =
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
+    let last: Vec<PolicySource> = last.into_iter().map(PolicySource::Folder).collect();
     let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false)?;
     let eval = ShippedEval { model, last_5_checkpoints };
     let out = args.models.join(&name);

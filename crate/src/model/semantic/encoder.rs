@@ -135,10 +135,8 @@ impl SemanticTrunk {
         let file = path.display().to_string();
         let bytes = std::fs::read(path)
             .map_err(|e| ModelError::Weights { file: file.clone(), reason: e.to_string() })?;
-        // safetensors starts with its JSON header's length, then `{`; anything else is taken
-        // for torch.save's (zip or legacy pickle).
-        let safetensors = bytes.get(8) == Some(&b'{');
-        match (self, safetensors) {
+        // Anything but safetensors is taken for torch.save's format (zip or legacy pickle).
+        match (self, crate::model::weights::is_safetensors(&bytes)) {
             (trunk, true) => trunk.load(bytes, &file),
             (Self::MobileNetV2(trunk), false) => {
                 super::torchvision_weights::load_pth_file(trunk, path)
