@@ -1,5 +1,5 @@
-//! The trained models in `models/`: every suite task has one, each loads, its card's closed-loop
-//! outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
+//! The trained models in `models/`: every suite task has one (and some a semantic one beside it,
+//! `<task>_mobilenet_v2`), each loads, its card's closed-loop outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
 //! reach_target model finds the keyframe of the real RLBench episodes from their first frame within
 //! 5 cm.
 
@@ -14,15 +14,25 @@ use sgrv2_tests::{repo_root, rlbench_episode};
 /// Seeds re-run per model (the card has 50).
 const RECHECKED: usize = 10;
 
-fn load(task: &str) -> Policy {
-    let dir = repo_root().join("models").join(task);
+fn load(model: &str) -> Policy {
+    let dir = repo_root().join("models").join(model);
     Policy::load_dir(&dir, &Device::flex()).unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
 }
 
 #[test]
 fn every_task_has_a_model_whose_card_reproduces() {
-    for task in all_tasks() {
-        let name = task.name();
+    let semantic = all_tasks().into_iter().filter_map(|task| {
+        let name = format!("{}_mobilenet_v2", task.name());
+        repo_root().join("models").join(&name).is_dir().then_some((task, name))
+    });
+    let models: Vec<_> = all_tasks()
+        .into_iter()
+        .map(|task| (task, task.name().to_string()))
+        .chain(semantic)
+        .collect();
+    assert!(models.len() > all_tasks().len(), "no semantic model is shipped");
+    for (task, name) in models {
+        let name = name.as_str();
         let policy = load(name);
         let path = repo_root().join("models").join(name).join("eval.json");
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
