@@ -8,7 +8,7 @@ use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array};
 use sgrv2::model::weights::load_weights;
 use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, SgrV2Config, Trace};
-use sgrv2::policy::semantic_input::trunk_input;
+use sgrv2::policy::semantic_input::camera_maps;
 use sgrv2_tests::repo_root;
 
 fn fixture(name: &str) -> Vec<u8> {
@@ -22,16 +22,11 @@ fn max_diff(a: &Array<f32>, b: &Array<f32>) -> f32 {
 
 /// The semantic branch's input from the fixture's camera images and sampled pixels: the trunk's
 /// maps, and the taps of the points' pixels.
-fn semantic_maps(
-    model: &SgrV2,
-    encoder: SemanticEncoder,
-    file: &TensorFile<'_>,
-    device: &Device,
-) -> (Tensor<4>, PixelTaps) {
+fn semantic_maps(model: &SgrV2, file: &TensorFile<'_>, device: &Device) -> (Tensor<4>, PixelTaps) {
     let images = file.floats("input.images", &[]).unwrap().unwrap(); // [B, cameras, 3, H, W]
     let [b, cameras, _, h, w] = images.shape[..] else { panic!("images {:?}", images.shape) };
     let images = Tensor::from_data(TensorData::new(images.values, [b * cameras, 3, h, w]), device);
-    let maps = model.semantic_maps(trunk_input(encoder, images)).unwrap();
+    let maps = camera_maps(model, images).unwrap();
     let sample = file.ints("input.sample_index").unwrap().unwrap(); // [B, N]
     let pixels: Vec<(u8, u32)> = sample
         .values
@@ -97,7 +92,7 @@ impl Run {
             assert!(max_diff(&got, &want) <= 1e-6, "three_nn weights {module}");
         }
 
-        let branch = self.config.semantic_encoder.map(|e| semantic_maps(&model, e, &file, &device));
+        let branch = self.config.semantic_encoder.map(|_| semantic_maps(&model, &file, &device));
         let source = match (&branch, &semantic) {
             (Some((maps, taps)), _) => Some(SemanticSource::Maps(maps.clone(), taps)),
             (None, Some(s)) => Some(SemanticSource::Features(&s.values)),

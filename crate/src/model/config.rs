@@ -235,15 +235,18 @@ impl SgrV2Config {
                     "MobileNetV2's `features` has blocks 0 ..= 18",
                 );
             };
-            if self.semantic_channels.is_none() || self.semantic_projection != Some(channels) {
+            if self.semantic_channels.is_none() {
+                return bad(
+                    "semantic_channels",
+                    "null".into(),
+                    &format!("the {} encoder needs the semantic slot", encoder.name()),
+                );
+            }
+            if self.semantic_projection != Some(channels) {
                 return bad(
                     "semantic_projection",
                     format!("{:?}", self.semantic_projection),
-                    &format!(
-                        "the {} encoder's map has {channels} channels, and needs the semantic \
-                         slot (`semantic_channels`)",
-                        encoder.name()
-                    ),
+                    &format!("the {} encoder's map has {channels} channels", encoder.name()),
                 );
             }
         }

@@ -30,11 +30,16 @@ pub fn load_torch_file(model: &mut SgrV2, path: &Path) -> Result<LoadReport, Mod
         });
     }
     // A plain state dict has no `model_state`; the training checkpoint has nothing else usable.
-    let result = apply(model, path, Some(MODEL_STATE)).or_else(|_| apply(model, path, None));
-    let result = result.map_err(|reason| ModelError::Weights {
-        file: file.clone(),
-        reason: format!("not a PyTorch checkpoint of the network: {reason}"),
-    })?;
+    let result = match apply(model, path, Some(MODEL_STATE)) {
+        Ok(result) => result,
+        Err(nested) => apply(model, path, None).map_err(|plain| ModelError::Weights {
+            file: file.clone(),
+            reason: format!(
+                "not a PyTorch checkpoint of the network: as a state dict, {plain}; as a \
+                 training checkpoint (`{MODEL_STATE}`), {nested}"
+            ),
+        })?,
+    };
     load_report(&result, &file, to_authors_name, |shape| {
         // PyTorch's layout: burn-store has transposed the `Linear` weights (the only 2-D tensors).
         if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }

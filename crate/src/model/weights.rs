@@ -113,8 +113,8 @@ pub fn load_weights(
     let trunk_report = trunk_bytes.and_then(|b| trunk.load(b, file));
     model.semantic_model = Some(trunk);
     // Both parts' faults in one message.
-    let (network, trunk) = match (network, trunk_report) {
-        (Ok(network), Ok(trunk)) => (network, trunk),
+    let (network, loaded) = match (network, trunk_report) {
+        (Ok(network), Ok(loaded)) => (network, loaded),
         (
             Err(ModelError::Weights { reason: a, .. }),
             Err(ModelError::Weights { reason: b, .. }),
@@ -125,8 +125,11 @@ pub fn load_weights(
     };
     let mut unexpected: Vec<String> =
         network.unexpected.into_iter().filter(|name| !is_trunk_entry(name)).collect();
-    unexpected.extend(trunk.unexpected.into_iter().map(|name| format!("semantic_model.{name}")));
-    Ok(LoadReport { applied: network.applied + trunk.applied, unexpected })
+    // The trunk's leftovers by the file's names (burn-store reports them renamed to ours).
+    if let Some(trunk) = &model.semantic_model {
+        unexpected.extend(loaded.unexpected.iter().map(|name| trunk.file_name(name)));
+    }
+    Ok(LoadReport { applied: network.applied + loaded.applied, unexpected })
 }
 
 /// Whether `name` is one of the semantic trunk's state-dict entries (`semantic_model.*`, after any

@@ -6,7 +6,7 @@
 use super::config::PolicyConfig;
 use super::prediction::{PolicyError, Prediction, StageTimings};
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
-use super::semantic_input::{camera_images, trunk_input};
+use super::semantic_input::{camera_images, camera_maps};
 use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
 use crate::model::semantic::PixelTaps;
@@ -226,7 +226,7 @@ impl Policy {
         };
         let images = camera_images(observation, false, &self.device)?; // [cameras, 3, H, W]
         let [cameras, _, height, width] = images.dims();
-        let maps = self.model.semantic_maps(trunk_input(encoder, images))?;
+        let maps = camera_maps(&self.model, images)?;
         let [_, _, h, w] = maps.dims();
         let taps = PixelTaps::new(&points.cloud.pixel, 1, cameras, [height, width], [h, w])?;
         Ok(Some((maps, taps)))

@@ -5,8 +5,8 @@
 use super::clip_input::clip_input;
 use super::imagenet::normalize_signed;
 use crate::data::Observation;
-use crate::model::ModelError;
 use crate::model::semantic::SemanticEncoder;
+use crate::model::{ModelError, SgrV2};
 use burn::prelude::*;
 
 /// The cameras' images of `observation`, in its camera order, on `[-1, 1]` (`u8 / 255 * 2 - 1`);
@@ -30,6 +30,13 @@ pub fn camera_images(
             reason: format!(
                 "the semantic branch needs every camera at the first's {width} x {height}"
             ),
+        });
+    }
+    if let Some(camera) = cameras.iter().find(|c| c.rgb.data.len() < 3 * pixels) {
+        return Err(ModelError::Config {
+            field: format!("camera `{}`", camera.name),
+            value: format!("{} bytes of colour", camera.rgb.data.len()),
+            reason: format!("a {width} x {height} RGB image has {}", 3 * pixels),
         });
     }
     if cameras.is_empty() || pixels == 0 {
@@ -71,4 +78,19 @@ pub fn trunk_input(encoder: SemanticEncoder, images: Tensor<4>) -> Tensor<4> {
         SemanticEncoder::Clip => clip_input(images),
         SemanticEncoder::MobileNetV2 { .. } => normalize_signed(images),
     }
+}
+
+/// The frozen trunk's maps of camera images on `[-1, 1]`, through the preprocessing of `model`'s
+/// own encoder: what the semantic projection reads. Run it on a backend without autodiff (the
+/// trunk then stays in eval mode, as the authors run it).
+///
+/// # Shapes
+/// `images: [B * cameras, 3, H, W]` -> `[B * cameras, C, h, w]`.
+pub fn camera_maps(model: &SgrV2, images: Tensor<4>) -> Result<Tensor<4>, ModelError> {
+    let encoder = model.config.semantic_encoder.ok_or_else(|| ModelError::Config {
+        field: "semantic_encoder".into(),
+        value: "null".into(),
+        reason: "this network has no semantic trunk to run".into(),
+    })?;
+    model.semantic_maps(trunk_input(encoder, images))
 }

@@ -1,20 +1,22 @@
 //! The frozen semantic trunk's maps of every training sample, computed once before the first step.
 //! The trunk is frozen and runs in eval mode, and neither the SE(3) perturbation (which moves the
 //! points, not the pixels) nor anything else in training changes the images it sees, except colour
-//! drop, which blanks them: so each sample has two possible maps, of its cameras and of blank
-//! images, and a step only gathers them. Only the projection after the trunk trains.
+//! drop, which blanks them: so each sample has one map of its cameras, and all share the map of
+//! blank images; a step only gathers them. Only the projection after the trunk trains.
 
 use super::dataset::{Example, TrainingSet};
 use super::error::TrainError;
-use crate::model::semantic::{PixelTaps, SemanticEncoder};
+use crate::model::semantic::PixelTaps;
 use crate::model::{ModelError, SgrV2};
-use crate::policy::semantic_input::{camera_images, trunk_input};
+use crate::policy::semantic_input::{camera_images, camera_maps};
 use burn::prelude::*;
 
 /// Every sample's maps, as flat `[cameras, C, h, w]` arrays.
 pub struct SemanticCache {
-    /// Per sample: the maps of its cameras, and of blank images (colour drop).
-    maps: Vec<[Vec<f32>; 2]>,
+    /// Per sample: the maps of its cameras.
+    maps: Vec<Vec<f32>>,
+    /// The maps of blank images (colour drop), the same for every sample.
+    blank: Vec<f32>,
     /// `[cameras, C, h, w]`.
     shape: [usize; 4],
     /// The cameras' `[H, W]`.
@@ -23,42 +25,33 @@ pub struct SemanticCache {
 
 impl SemanticCache {
     /// Runs `model`'s trunk (on a backend without autodiff, so in eval mode) on every sample of
-    /// `set`. Every sample's cameras must agree in number and size.
-    pub fn new(
-        model: &SgrV2,
-        encoder: SemanticEncoder,
-        set: &TrainingSet,
-        device: &Device,
-    ) -> Result<Self, TrainError> {
+    /// `set`, and once on blank images. Every sample's cameras must agree in number and size.
+    pub fn new(model: &SgrV2, set: &TrainingSet, device: &Device) -> Result<Self, TrainError> {
         let mut maps = Vec::with_capacity(set.len());
         let mut layout: Option<([usize; 4], [usize; 2])> = None;
+        let mut blank = Vec::new();
         for (i, (e, sample)) in set.samples().iter().enumerate() {
             let observation = &set.episodes()[*e].frames[sample.frame];
-            let mut pair: [Vec<f32>; 2] = Default::default();
-            for (blank, values) in [false, true].into_iter().zip(&mut pair) {
-                let images = camera_images(observation, blank, device)?; // [cameras, 3, H, W]
-                let [_, _, height, width] = images.dims();
-                let map = model.semantic_maps(trunk_input(encoder, images))?; // [cameras, C, h, w]
-                let this = (map.dims(), [height, width]);
-                if *layout.get_or_insert(this) != this {
-                    return Err(TrainError::Model(ModelError::Config {
-                        field: format!("sample {i} (frame {} of episode {e})", sample.frame),
-                        value: format!("cameras and maps {:?}", this),
-                        reason: format!("the first sample has {:?}", layout),
-                    }));
-                }
-                *values = map.into_data().try_to_vec::<f32>().map_err(|e| {
-                    TrainError::Model(ModelError::Config {
-                        field: "semantic maps".into(),
-                        value: format!("{e:?}"),
-                        reason: "could not be read back".into(),
-                    })
-                })?;
+            let images = camera_images(observation, false, device)?; // [cameras, 3, H, W]
+            let [_, _, height, width] = images.dims();
+            let map = camera_maps(model, images)?; // [cameras, C, h, w]
+            let this = (map.dims(), [height, width]);
+            let first = *layout.get_or_insert(this);
+            if first != this {
+                return Err(TrainError::Model(ModelError::Config {
+                    field: format!("sample {i} (frame {} of episode {e})", sample.frame),
+                    value: format!("cameras and maps {this:?}"),
+                    reason: format!("the first sample has {first:?}"),
+                }));
             }
-            maps.push(pair);
+            maps.push(read_back(map)?);
+            if blank.is_empty() {
+                let images = camera_images(observation, true, device)?;
+                blank = read_back(camera_maps(model, images)?)?;
+            }
         }
         let (shape, image) = layout.ok_or(TrainError::NoSamples)?;
-        Ok(Self { maps, shape, image })
+        Ok(Self { maps, blank, shape, image })
     }
 
     /// A batch's maps, `[B * cameras, C, h, w]` on `device`, and the taps of its points' pixels.
@@ -70,7 +63,10 @@ impl SemanticCache {
         let [cameras, c, h, w] = self.shape;
         let values: Vec<f32> = examples
             .iter()
-            .flat_map(|e| self.maps[e.sample][usize::from(e.colour_dropped)].iter().copied())
+            .flat_map(|e| {
+                let maps = if e.colour_dropped { &self.blank } else { &self.maps[e.sample] };
+                maps.iter().copied()
+            })
             .collect();
         let b = examples.len();
         let maps = Tensor::from_data(TensorData::new(values, [b * cameras, c, h, w]), device);
@@ -79,4 +75,15 @@ impl SemanticCache {
         let taps = PixelTaps::new(&pixels, b, cameras, self.image, [h, w])?;
         Ok((maps, taps))
     }
+}
+
+/// A map's values, read back from the device.
+fn read_back(map: Tensor<4>) -> Result<Vec<f32>, TrainError> {
+    map.into_data().try_to_vec::<f32>().map_err(|e| {
+        TrainError::Model(ModelError::Config {
+            field: "semantic maps".into(),
+            value: format!("{e:?}"),
+            reason: "could not be read back".into(),
+        })
+    })
 }

@@ -154,7 +154,11 @@ pub fn train_on(
     let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init(&device);
-    if let (Some(trunk), Some(path)) = (model.semantic_model.as_mut(), &config.semantic_weights) {
+    let resuming = resume && checkpoints(run).last().is_some();
+    // A resumed run's trunk comes with the checkpoint's weights (the trunk never trains).
+    if let (false, Some(trunk), Some(path)) =
+        (resuming, model.semantic_model.as_mut(), &config.semantic_weights)
+    {
         trunk.load_file(path)?;
     }
     let mut optim =
@@ -187,7 +191,7 @@ pub fn train_on(
     // NOTE: the trunk's maps come from the weights just loaded (or resumed, which are the same:
     // the trunk never trains), computed once on the inner backend, in eval mode.
     let semantic = match config.policy.network.semantic_encoder {
-        Some(encoder) => Some(SemanticCache::new(&model.valid(), encoder, set, backend)?),
+        Some(_) => Some(SemanticCache::new(&model.valid(), set, backend)?),
         None => None,
     };
     let sampling = PointSampling { seed: None, ..config.policy.sampling };

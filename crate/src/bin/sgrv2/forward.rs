@@ -11,11 +11,11 @@ use crate::info::network_config;
 use crate::options::BackendArg;
 use anyhow::Context;
 use burn::prelude::*;
-use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
+use sgrv2::model::semantic::PixelTaps;
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array, write_floats};
 use sgrv2::model::weights::load_weights_file;
 use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, Trace};
-use sgrv2::policy::semantic_input::trunk_input;
+use sgrv2::policy::semantic_input::camera_maps;
 use std::path::PathBuf;
 use web_time::Instant;
 
@@ -80,8 +80,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     if let Some(name) = &args.semantic {
-        let encoder = SemanticEncoder::by_name(name)
-            .with_context(|| format!("--semantic {name}: expected `clip` or `mobilenet_v2`"))?;
+        let encoder = crate::options::semantic_encoder(name, None)?;
         anyhow::ensure!(
             semantic.is_none(),
             "{input_name}: holds per-point `semantic` features; --semantic runs the branch on \
@@ -94,7 +93,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let report = load_weights_file(&mut model, &args.weights)?;
     let t = Instant::now();
     let branch = match config.semantic_encoder {
-        Some(encoder) => Some(semantic_branch(&model, encoder, &file, &input_name, &device)?),
+        Some(_) => Some(semantic_branch(&model, &file, &input_name, &device)?),
         None => None,
     };
     let source = match (&branch, &semantic) {
@@ -136,7 +135,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// The trunk's maps of the input's `images` and the taps of its `sample_index`.
 fn semantic_branch(
     model: &SgrV2,
-    encoder: SemanticEncoder,
     file: &TensorFile<'_>,
     input_name: &str,
     device: &Device,
@@ -166,11 +164,13 @@ fn semantic_branch(
             let i = i.with_context(|| {
                 format!("{input_name}: `sample_index` holds {i:?}, outside the {cameras} images")
             })?;
-            Ok(((i / per_camera) as u8, (i % per_camera) as u32))
+            let camera = u8::try_from(i / per_camera)
+                .with_context(|| format!("{input_name}: more than 256 cameras"))?;
+            Ok((camera, (i % per_camera) as u32))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let data = TensorData::new(images.values, [batch * cameras, 3, height, width]);
-    let maps = model.semantic_maps(trunk_input(encoder, Tensor::from_data(data, device)))?;
+    let maps = camera_maps(model, Tensor::from_data(data, device))?;
     let [_, _, h, w] = maps.dims();
     let taps = PixelTaps::new(&pixels, batch, cameras, [height, width], [h, w])?;
     Ok((maps, taps))

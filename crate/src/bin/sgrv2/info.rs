@@ -4,7 +4,7 @@ use crate::options::BackendArg;
 use anyhow::Context;
 use sgrv2::model::SgrV2Config;
 use sgrv2::model::params::state_dict_shapes;
-use sgrv2::model::semantic::{SemanticEncoder, SemanticTrunk};
+use sgrv2::model::semantic::SemanticTrunk;
 
 /// Parameters of CLIP's attention pool, which the authors' checkpoints carry and their semantic
 /// branch never runs (`README-semantic.md`).
@@ -73,8 +73,7 @@ fn part(name: &str) -> String {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut config = network_config(&args.preset, args.config.as_deref())?;
     if let Some(name) = &args.semantic {
-        let encoder = SemanticEncoder::by_name(name)
-            .with_context(|| format!("--semantic {name}: expected `clip` or `mobilenet_v2`"))?;
+        let encoder = crate::options::semantic_encoder(name, None)?;
         config = config.with_semantic(encoder);
     }
     let model = config.init(&args.backend.device()?);

@@ -1,12 +1,13 @@
 //! The options several commands share, resolved in one place each: `--backend` (every command that
-//! runs a network), the network presets (`--preset`, `--presets`) and the suite's tasks (`--task`).
+//! runs a network), the network presets (`--preset`, `--presets`), the suite's tasks (`--task`), the
+//! semantic encoder (`--semantic`), a policy as a folder or a weights file (`--model`, `--weights`),
+//! and where the fetched third-party files live.
 
 use anyhow::Context;
 use burn::prelude::Device;
 use sgrv2::model::SgrV2Config;
 use sgrv2::sim::{Task, all_tasks, task_by_name};
 
-/// The preset `name` (`xl`, `l`, `b`, `s`, `tiny`); `flag` names the option in the error.
 /// torchvision's ImageNet MobileNetV2 weights, as `scripts/fetch-assets.sh` names them.
 pub const MOBILENET_V2_WEIGHTS: &str = "mobilenet_v2-b0353104.pth";
 
@@ -43,6 +44,7 @@ pub fn semantic_encoder(
     }
 }
 
+/// The preset `name` (`xl`, `l`, `b`, `s`, `tiny`); `flag` names the option in the error.
 pub fn preset(flag: &str, name: &str) -> anyhow::Result<SgrV2Config> {
     SgrV2Config::by_name(name)
         .with_context(|| format!("{flag} {name}: not one of xl, l, b, s, tiny"))

@@ -1,6 +1,7 @@
 //! The one bilinear resize of the semantic branch: torchvision's tensor `T.Resize`, which the
-//! authors' CLIP input (128 -> 256) and their projected feature maps (8 -> the image's side) both
-//! go through.
+//! authors' CLIP input goes through (128 -> 256). Their projected feature maps go through it too (8
+//! -> the image's side); the network reads the same values at the points' pixels alone
+//! (`semantic::taps`, tested against this resize).
 
 use burn::prelude::*;
 use burn::tensor::module::interpolate;

@@ -152,6 +152,43 @@ mod tests {
     }
 
     #[test]
+    fn reading_the_taps_equals_resizing_the_maps_and_gathering_the_pixels() {
+        use crate::model::semantic::resize::bilinear_resize;
+        use burn::tensor::Distribution;
+        let device = Device::flex();
+        let (batch, cameras, side, channels) = (2, 3, 128, 5);
+        // Every pixel once per cloud, in a scrambled order, for maps of 16 and 64 (MobileNetV2's
+        // blocks 6 and 3 at 128 pixels) and 8 (CLIP's layer 4).
+        let per_cloud = cameras * side * side;
+        let pixels: Vec<Pixel> = (0..batch * per_cloud)
+            .map(|i| {
+                let j = (i % per_cloud * 7919 + i / per_cloud) % per_cloud;
+                ((j / (side * side)) as u8, (j % (side * side)) as u32)
+            })
+            .collect();
+        for map in [8, 16, 64] {
+            let shape = [batch * cameras, channels, map, map];
+            let maps = Tensor::<4>::random(shape, Distribution::Normal(0.0, 1.0), &device);
+            let taps = PixelTaps::new(&pixels, batch, cameras, [side, side], [map, map]).unwrap();
+            let read = taps.to_device(&device).read(maps.clone()); // [B, C, N]
+            let read = read.into_data().try_to_vec::<f32>().unwrap();
+            let full = bilinear_resize(maps, side).into_data().try_to_vec::<f32>().unwrap();
+            let n = per_cloud;
+            let mut error = 0.0f32;
+            for (i, &(camera, pixel)) in pixels.iter().enumerate() {
+                let (b, point) = (i / n, i % n);
+                for c in 0..channels {
+                    let image = b * cameras + camera as usize;
+                    let want = full[(image * channels + c) * side * side + pixel as usize];
+                    let got = read[(b * channels + c) * n + point];
+                    error = error.max((want - got).abs());
+                }
+            }
+            assert!(error < 1e-5, "maps of {map}: {error:e}");
+        }
+    }
+
+    #[test]
     fn a_pixel_outside_the_images_is_refused() {
         let error = PixelTaps::new(&[(2, 0)], 1, 2, [4, 4], [2, 2]).unwrap_err().to_string();
         assert!(error.contains("camera 2"), "{error}");
