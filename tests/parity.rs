@@ -4,7 +4,7 @@
 
 use burn::prelude::*;
 use sgrv2::model::plan::CloudPlan;
-use sgrv2::model::semantic::{PixelTaps, SemanticEncoder};
+use sgrv2::model::semantic::{PixelTaps, SemanticEncoder, pixels_from_flat};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array};
 use sgrv2::model::weights::load_weights;
 use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, SgrV2Config, Trace};
@@ -28,11 +28,7 @@ fn semantic_maps(model: &SgrV2, file: &TensorFile<'_>, device: &Device) -> (Tens
     let images = Tensor::from_data(TensorData::new(images.values, [b * cameras, 3, h, w]), device);
     let maps = camera_maps(model, images).unwrap();
     let sample = file.ints("input.sample_index").unwrap().unwrap(); // [B, N]
-    let pixels: Vec<(u8, u32)> = sample
-        .values
-        .iter()
-        .map(|&i| ((i as usize / (h * w)) as u8, (i as usize % (h * w)) as u32))
-        .collect();
+    let pixels = pixels_from_flat(&sample.values, cameras, [h, w]).unwrap();
     let [_, _, mh, mw] = maps.dims();
     (maps, PixelTaps::new(&pixels, b, cameras, [h, w], [mh, mw]).unwrap())
 }

@@ -69,47 +69,20 @@ const TOLERANCES: [(&str, [f32; 3]); 6] = [
 
 #[test]
 fn forward_reproduces_the_parity_fixtures() {
-    use sgrv2::model::tensor_file::TensorFile;
-    let parity =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference/parity");
     for (column, (file, preset)) in
         [("sgrv2_s_nosem", "s"), ("sgrv2_b_nosem", "b"), ("sgrv2_b_semfeat", "b")]
             .iter()
             .enumerate()
     {
-        let fixture = parity.join(format!("{file}.safetensors"));
-        let output = std::env::temp_dir()
-            .join(format!("sgrv2-forward-{file}-{}.safetensors", std::process::id()));
+        let fixture = parity_fixture(file);
         let f = fixture.to_str().unwrap();
-        let out = sgrv2(&[
-            "forward",
-            "--preset",
-            preset,
-            "--weights",
-            f,
-            "--input",
-            f,
-            "--output",
-            output.to_str().unwrap(),
-        ]);
-        assert!(out.status.success(), "{file}: {}", String::from_utf8_lossy(&out.stderr));
-        let ours_bytes = std::fs::read(&output).unwrap();
-        let theirs_bytes = std::fs::read(&fixture).unwrap();
-        let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
-        let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
-        let mut checked = 0;
-        for name in ours.names() {
+        let diffs = forward_differences(&["forward", "--preset", preset, "--weights", f], &fixture)
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        for (name, diff) in &diffs {
             let (_, tol) = TOLERANCES.iter().find(|(p, _)| name.starts_with(p)).unwrap();
-            let a = ours.floats(&name, &[]).unwrap().unwrap();
-            let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
-            assert_eq!(a.shape, b.shape, "{file} {name}");
-            let diff =
-                a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
-            assert!(diff <= tol[column], "{file} {name}: {diff:e} > {:e}", tol[column]);
-            checked += 1;
+            assert!(*diff <= tol[column], "{file} {name}: {diff:e} > {:e}", tol[column]);
         }
-        assert_eq!(checked, 9, "{file}");
-        std::fs::remove_file(&output).ok();
+        assert_eq!(diffs.len(), 9, "{file}");
     }
 }
 
@@ -126,48 +99,17 @@ const CLIP_TOLERANCES: [(&str, f32); 7] = [
 
 #[test]
 fn forward_runs_the_clip_branch_on_the_semantic_fixture() {
-    use sgrv2::model::tensor_file::TensorFile;
-    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/reference/parity/sgrv2_b_clip.safetensors");
-    let output =
-        std::env::temp_dir().join(format!("sgrv2-forward-clip-{}.safetensors", std::process::id()));
+    let fixture = parity_fixture("sgrv2_b_clip");
     let f = fixture.to_str().unwrap();
-    let args = ["forward", "--preset", "b", "--semantic", "clip", "--weights", f, "--input", f];
-    let out = sgrv2(&[&args[..], &["--output", output.to_str().unwrap()]].concat());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let ours_bytes = std::fs::read(&output).unwrap();
-    let theirs_bytes = std::fs::read(&fixture).unwrap();
-    let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
-    let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
-    let mut checked = 0;
-    for name in ours.names() {
+    let args = ["forward", "--preset", "b", "--semantic", "clip", "--weights", f];
+    let diffs = forward_differences(&args, &fixture).unwrap();
+    for (name, diff) in &diffs {
         let (_, tol) = CLIP_TOLERANCES.iter().find(|(p, _)| name.starts_with(p)).unwrap();
-        let a = ours.floats(&name, &[]).unwrap().unwrap();
-        let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
-        assert_eq!(a.shape, b.shape, "{name}");
-        let diff = a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
-        assert!(diff <= *tol, "{name}: {diff:e} > {tol:e}");
-        checked += 1;
+        assert!(diff <= tol, "{name}: {diff:e} > {tol:e}");
     }
-    assert_eq!(checked, 10);
-    std::fs::remove_file(&output).ok();
+    assert_eq!(diffs.len(), 10);
     // Without the images, the branch has nothing to run on.
-    let semfeat = fixture.with_file_name("sgrv2_b_nosem.safetensors");
-    let out = sgrv2(&[
-        "forward",
-        "--preset",
-        "b",
-        "--semantic",
-        "clip",
-        "--weights",
-        f,
-        "--input",
-        semfeat.to_str().unwrap(),
-        "--output",
-        output.to_str().unwrap(),
-    ]);
-    assert!(!out.status.success());
-    let err = String::from_utf8(out.stderr).unwrap();
+    let err = forward_differences(&args, &parity_fixture("sgrv2_b_nosem")).unwrap_err();
     assert!(err.contains("no tensor `images`"), "{err}");
 }
 
@@ -492,34 +434,31 @@ fn study_semantic_layers_probes_each_block_against_colour() {
     assert!(text.contains("block ("), "{text}");
 }
 
-/// Runs `sgrv2 forward --preset s` with `weights` on the S fixture's input: the largest difference
-/// of each output from the fixture's, or the error.
-fn forward_s_with(weights: &std::path::Path, preset: &str) -> Result<Vec<(String, f32)>, String> {
+/// The parity fixture `name` (`../shared/reference/parity/<name>.safetensors`).
+fn parity_fixture(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../../shared/reference/parity/{name}.safetensors"))
+}
+
+/// Runs `sgrv2 forward` with `args` (everything but `--input` / `--output`) on `fixture`'s input:
+/// the shape check and the largest difference of each output from the fixture's, or the error.
+fn forward_differences(
+    args: &[&str],
+    fixture: &std::path::Path,
+) -> Result<Vec<(String, f32)>, String> {
     use sgrv2::model::tensor_file::TensorFile;
-    let fixture = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/reference/parity/sgrv2_s_nosem.safetensors");
-    let output = std::env::temp_dir().join(format!(
-        "sgrv2-forward-torch-{}-{}.safetensors",
-        weights.file_name().unwrap().to_string_lossy(),
-        std::process::id()
-    ));
-    let out = sgrv2(&[
-        "forward",
-        "--preset",
-        preset,
-        "--weights",
-        weights.to_str().unwrap(),
-        "--input",
-        fixture.to_str().unwrap(),
-        "--output",
-        output.to_str().unwrap(),
-    ]);
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let run = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let output = std::env::temp_dir()
+        .join(format!("sgrv2-forward-{}-{run}.safetensors", std::process::id()));
+    let io = ["--input", fixture.to_str().unwrap(), "--output", output.to_str().unwrap()];
+    let out = sgrv2(&[args, &io[..]].concat());
     if !out.status.success() {
         return Err(String::from_utf8(out.stderr).unwrap());
     }
     let ours_bytes = std::fs::read(&output).unwrap();
     std::fs::remove_file(&output).ok();
-    let theirs_bytes = std::fs::read(&fixture).unwrap();
+    let theirs_bytes = std::fs::read(fixture).unwrap();
     let ours = TensorFile::parse(&ours_bytes, "ours").unwrap();
     let theirs = TensorFile::parse(&theirs_bytes, "theirs").unwrap();
     Ok(ours
@@ -528,11 +467,18 @@ fn forward_s_with(weights: &std::path::Path, preset: &str) -> Result<Vec<(String
         .map(|name| {
             let a = ours.floats(&name, &[]).unwrap().unwrap();
             let b = theirs.floats(&format!("output.{name}"), &[]).unwrap().unwrap();
+            assert_eq!(a.shape, b.shape, "{name}");
             let diff =
                 a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f32::max);
             (name, diff)
         })
         .collect())
+}
+
+/// `sgrv2 forward --preset <preset> --weights <weights>` on the S fixture's input.
+fn forward_s_with(weights: &std::path::Path, preset: &str) -> Result<Vec<(String, f32)>, String> {
+    let args = ["forward", "--preset", preset, "--weights", weights.to_str().unwrap()];
+    forward_differences(&args, &parity_fixture("sgrv2_s_nosem"))
 }
 
 #[test]

@@ -4,7 +4,7 @@
 //! the scheduler's states; tensors saved from `cuda:0`, a location the reader ignores). Names map to
 //! ours through the same table as safetensors files (`weights::AUTHORS_TO_OURS`).
 
-use super::weights::{AUTHORS_TO_OURS, LoadReport, load_report, to_authors_name};
+use super::weights::{AUTHORS_TO_OURS, LoadReport, load_report, pytorch_layout, to_authors_name};
 use super::{ModelError, SgrV2};
 use burn::store::{ModuleSnapshot, PytorchStore};
 use std::path::Path;
@@ -40,10 +40,7 @@ pub fn load_torch_file(model: &mut SgrV2, path: &Path) -> Result<LoadReport, Mod
             ),
         })?,
     };
-    load_report(&result, &file, to_authors_name, |shape| {
-        // PyTorch's layout: burn-store has transposed the `Linear` weights (the only 2-D tensors).
-        if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
-    })
+    load_report(&result, &file, to_authors_name, pytorch_layout)
 }
 
 /// One attempt at reading `path` (below `key`, when given) into `model`.

@@ -205,6 +205,13 @@ pub(crate) fn load_report(
     Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused.clone() })
 }
 
+/// A tensor's shape in PyTorch's layout from burn's: burn-store's PyTorch adapter transposes the
+/// `Linear` weights, the only 2-D tensors of these networks.
+#[cfg(not(target_arch = "wasm32"))]
+pub(crate) fn pytorch_layout(shape: &[usize]) -> Vec<usize> {
+    if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
+}
+
 /// Saves `model`'s weights as safetensors bytes under the authors' names (a semantic trunk under
 /// `semantic_model.` and its own names).
 pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {

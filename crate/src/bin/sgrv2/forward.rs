@@ -11,7 +11,7 @@ use crate::info::network_config;
 use crate::options::BackendArg;
 use anyhow::Context;
 use burn::prelude::*;
-use sgrv2::model::semantic::PixelTaps;
+use sgrv2::model::semantic::{PixelTaps, pixels_from_flat};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array, write_floats};
 use sgrv2::model::weights::load_weights_file;
 use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, Trace};
@@ -155,20 +155,8 @@ fn semantic_branch(
         .with_context(|| {
             format!("{input_name}: no tensor `sample_index` for the semantic branch")
         })?;
-    let per_camera = height * width;
-    let pixels = sample
-        .values
-        .iter()
-        .map(|&i| {
-            let i = usize::try_from(i).ok().filter(|&i| i < cameras * per_camera);
-            let i = i.with_context(|| {
-                format!("{input_name}: `sample_index` holds {i:?}, outside the {cameras} images")
-            })?;
-            let camera = u8::try_from(i / per_camera)
-                .with_context(|| format!("{input_name}: more than 256 cameras"))?;
-            Ok((camera, (i % per_camera) as u32))
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let pixels = pixels_from_flat(&sample.values, cameras, [height, width])
+        .with_context(|| input_name.to_string())?;
     let data = TensorData::new(images.values, [batch * cameras, 3, height, width]);
     let maps = camera_maps(model, Tensor::from_data(data, device))?;
     let [_, _, h, w] = maps.dims();

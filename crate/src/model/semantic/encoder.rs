@@ -111,7 +111,7 @@ impl SemanticTrunk {
     pub fn file_name(&self, path: &str) -> String {
         match self {
             Self::Clip(_) => clip_resnet::weights::to_authors_name(path),
-            Self::MobileNetV2(_) => format!("semantic_model.{}", to_torchvision_name(path)),
+            Self::MobileNetV2(_) => mobilenet_file_name(path),
         }
     }
 
@@ -121,8 +121,7 @@ impl SemanticTrunk {
         match self {
             Self::Clip(trunk) => clip_resnet::weights::load_clip_weights(trunk, bytes, file),
             Self::MobileNetV2(trunk) => {
-                let name = |p: &str| format!("semantic_model.{}", to_torchvision_name(p));
-                load_safetensors(trunk, bytes, file, TORCHVISION_TO_OURS, name)
+                load_safetensors(trunk, bytes, file, TORCHVISION_TO_OURS, mobilenet_file_name)
             }
         }
     }
@@ -156,6 +155,12 @@ impl SemanticTrunk {
             Self::MobileNetV2(trunk) => save_safetensors(trunk, MOBILENET_TO_FILE),
         }
     }
+}
+
+/// An SGRv2 file's name of one of the MobileNetV2 trunk's tensor paths: torchvision's, under
+/// `semantic_model.`.
+fn mobilenet_file_name(path: &str) -> String {
+    format!("semantic_model.{}", to_torchvision_name(path))
 }
 
 /// Ours -> an SGRv2 file's names for the MobileNetV2 trunk: torchvision's, under `semantic_model.`.

@@ -15,4 +15,4 @@ pub mod torchvision_weights;
 
 pub use encoder::{MOBILENET_V2_LAYER, SemanticEncoder, SemanticTrunk};
 pub use mobilenet_v2::{MobileNetV2, MobileNetV2Output};
-pub use taps::{PixelTaps, TapTensors};
+pub use taps::{PixelTaps, TapTensors, pixels_from_flat};

@@ -12,6 +12,32 @@ use burn::prelude::*;
 /// (the cloud's `PointCloud::pixel`).
 pub type Pixel = (u8, u32);
 
+/// The pixels of flat indices into a batch's stacked camera images, `camera * H * W + row * W +
+/// column` (the authors' `sample_index`); fails, naming the index, on one outside the `cameras`
+/// images of `[H, W]`.
+pub fn pixels_from_flat(
+    indices: &[i64],
+    cameras: usize,
+    [height, width]: [usize; 2],
+) -> Result<Vec<Pixel>, ModelError> {
+    let per_camera = height * width;
+    indices
+        .iter()
+        .map(|&i| {
+            let flat = usize::try_from(i).ok().filter(|&i| i < cameras * per_camera);
+            let camera = flat.and_then(|f| u8::try_from(f / per_camera).ok());
+            match (flat, camera) {
+                (Some(f), Some(camera)) => Ok((camera, (f % per_camera) as u32)),
+                _ => Err(ModelError::Config {
+                    field: "sample_index".into(),
+                    value: i.to_string(),
+                    reason: format!("outside the {cameras} images of {height} x {width}"),
+                }),
+            }
+        })
+        .collect()
+}
+
 /// The bilinear taps of a batch's points in their maps.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PixelTaps {
@@ -186,6 +212,15 @@ mod tests {
             }
             assert!(error < 1e-5, "maps of {map}: {error:e}");
         }
+    }
+
+    #[test]
+    fn flat_indices_split_into_camera_and_pixel() {
+        let pixels = pixels_from_flat(&[0, 17, 16 * 2 + 5], 3, [4, 4]).unwrap();
+        assert_eq!(pixels, [(0, 0), (1, 1), (2, 5)]);
+        let error = pixels_from_flat(&[48], 3, [4, 4]).unwrap_err().to_string();
+        assert!(error.contains("sample_index") && error.contains("48"), "{error}");
+        assert!(pixels_from_flat(&[-1], 3, [4, 4]).is_err());
     }
 
     #[test]

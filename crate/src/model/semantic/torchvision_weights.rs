@@ -20,7 +20,7 @@ use {
     super::MobileNetV2,
     crate::model::{
         ModelError,
-        weights::{LoadReport, load_report},
+        weights::{LoadReport, load_report, pytorch_layout},
     },
     burn::store::{ModuleSnapshot, PytorchStore},
 };
@@ -85,11 +85,7 @@ pub fn load_pth_file(
     let result = model
         .load_from(&mut store)
         .map_err(|e| ModelError::Weights { file: file.clone(), reason: e.to_string() })?;
-    // torchvision's layout: burn-store has transposed the (only) 2-D tensor, the `Linear` weight.
-    let torch_layout = |shape: &[usize]| -> Vec<usize> {
-        if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
-    };
-    load_report(&result, &file, to_torchvision_name, torch_layout)
+    load_report(&result, &file, to_torchvision_name, pytorch_layout)
 }
 
 #[cfg(test)]
