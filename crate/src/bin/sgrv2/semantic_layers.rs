@@ -27,9 +27,12 @@ pub struct SemanticLayersArgs {
     /// The suite task.
     #[arg(long, default_value = "pick_and_lift")]
     task: String,
-    /// Scenes (seeds from 300,000): the first half fits the probe, the second half scores it.
+    /// Scenes: the first half fits the probe, the second half scores it.
     #[arg(long, default_value_t = 20)]
     scenes: u64,
+    /// Seed of the first scene (300,000 and up: seeds no training or evaluation uses).
+    #[arg(long, default_value_t = FIRST_SEED)]
+    first_seed: u64,
     /// MobileNetV2 `features` blocks, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "3,6,10,13,16")]
     layers: Vec<usize>,
@@ -154,7 +157,7 @@ pub fn semantic_layers(args: &SemanticLayersArgs) -> anyhow::Result<()> {
     let config = PolicyConfig::new(crate::options::preset("--preset", "tiny")?);
     let mut scenes = Vec::new();
     let mut names = Vec::new();
-    for seed in FIRST_SEED..FIRST_SEED + args.scenes {
+    for seed in args.first_seed..args.first_seed + args.scenes {
         // Every object's points are labelled; the study scene is built around the first.
         let first = sgrv2::sim::Env::new(task, seed).scene().objects[0].name.clone();
         let study = StudyScene::new(task, &args.task, seed, &first)?;
@@ -175,9 +178,10 @@ pub fn semantic_layers(args: &SemanticLayersArgs) -> anyhow::Result<()> {
     writeln!(
         out,
         "{}: which object each point shows, from a linear probe fit on {half} scenes and scored on \
-         {} (seeds {FIRST_SEED}-), {} points per scene",
+         {} (seeds {}-), {} points per scene",
         args.task,
         test.len(),
+        args.first_seed,
         config.sampling.points
     )?;
     let header: Vec<String> =
