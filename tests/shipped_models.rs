@@ -8,7 +8,7 @@ use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{discover_keyframes, keyframe_action};
 use sgrv2::eval::closed_loop;
 use sgrv2::policy::Policy;
-use sgrv2::sim::all_tasks;
+use sgrv2::sim::{Palette, all_tasks};
 use sgrv2_tests::{repo_root, rlbench_episode};
 
 /// Seeds re-run per model (the card has 50).
@@ -42,7 +42,7 @@ fn every_task_has_a_model_whose_card_reproduces() {
         let seeds: Vec<u64> =
             episodes.iter().take(RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         assert!(seeds.iter().all(|&s| s >= 100_000), "{name}: seeds overlap training seeds");
-        let report = closed_loop(&policy, task, &seeds, |_, _| {}).unwrap();
+        let report = closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
         for (ours, theirs) in report.episodes.iter().zip(episodes) {
             assert_eq!(
                 (ours.success, ours.steps as u64),

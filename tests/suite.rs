@@ -13,7 +13,7 @@ use sgrv2::sim::demo::record_demonstration;
 use sgrv2::sim::render::hit_objects;
 use sgrv2::sim::rig::rig;
 use sgrv2::sim::shapes::Shape;
-use sgrv2::sim::{Env, all_tasks, demonstrate, task_by_name};
+use sgrv2::sim::{Env, Palette, all_tasks, demonstrate, task_by_name};
 
 fn expert_action(w: &sgrv2::sim::Waypoint) -> KeyframeAction {
     KeyframeAction {
@@ -28,7 +28,7 @@ fn expert_action(w: &sgrv2::sim::Waypoint) -> KeyframeAction {
 fn every_expert_succeeds_on_100_seeds_and_its_keyframes_are_recovered() {
     for task in all_tasks() {
         for seed in 0..100 {
-            let mut env = Env::new(task, seed);
+            let mut env = Env::new(task, seed, Palette::Training);
             let expert = task.expert(env.scene());
             let mut result = None;
             for w in &expert {
@@ -49,6 +49,44 @@ fn every_expert_succeeds_on_100_seeds_and_its_keyframes_are_recovered() {
 }
 
 #[test]
+fn the_unseen_palette_keeps_every_layout_and_recolours_only_the_distractors() {
+    use sgrv2::sim::palette::COLOURS;
+    use sgrv2::sim::tasks::reset;
+    let mut recoloured_tasks = 0;
+    for task in all_tasks() {
+        let mut recoloured = 0;
+        for seed in 0..20 {
+            let seen = reset(task, seed, Palette::Training);
+            let unseen = reset(task, seed, Palette::Unseen);
+            assert_eq!(seen.objects.len(), unseen.objects.len(), "{} seed {seed}", task.name());
+            for (a, b) in seen.objects.iter().zip(&unseen.objects) {
+                assert_eq!(a.pose, b.pose, "{} seed {seed}: {}", task.name(), a.name);
+                if a.colour != b.colour {
+                    recoloured += 1;
+                    // A training colour became one no demonstration shows.
+                    assert!(COLOURS.iter().any(|(_, c)| *c == a.colour), "{}", a.name);
+                    assert!(COLOURS.iter().all(|(_, c)| *c != b.colour), "{}", b.name);
+                }
+            }
+            // The expert does the same in both.
+            assert_eq!(task.expert(&seen), task.expert(&unseen), "{} seed {seed}", task.name());
+            let mut env = Env::new(task, seed, Palette::Unseen);
+            let last = task.expert(env.scene()).iter().map(|w| env.step(&expert_action(w))).last();
+            assert!(
+                last.is_some_and(|r| r.success),
+                "{} seed {seed} in unseen colours",
+                task.name()
+            );
+        }
+        if recoloured > 0 {
+            recoloured_tasks += 1;
+        }
+    }
+    // reach_target, pick_and_lift, slide_block_to_color_target and stack_blocks have distractors.
+    assert_eq!(recoloured_tasks, 4);
+}
+
+#[test]
 fn random_keyframe_actions_rarely_succeed() {
     let bounds = SceneBounds::RLBENCH;
     let mut rng = ChaCha8Rng::seed_from_u64(77);
@@ -56,7 +94,7 @@ fn random_keyframe_actions_rarely_succeed() {
     for task in all_tasks() {
         let mut task_successes = 0;
         for seed in 1000..1100 {
-            let mut env = Env::new(task, seed);
+            let mut env = Env::new(task, seed, Palette::Training);
             loop {
                 let action = KeyframeAction {
                     position: std::array::from_fn(|i| {
@@ -143,7 +181,7 @@ fn rendered_depth_lands_on_the_table_and_on_object_faces() {
     let files = episode_files(&demo.episode).unwrap();
     let at = find_episodes(&files).into_iter().next().unwrap();
     let episode = import_episode(&files, &at).unwrap();
-    let scene = sgrv2::sim::tasks::reset(task, 4);
+    let scene = sgrv2::sim::tasks::reset(task, 4, Palette::Training);
     let cameras = rig(&scene.gripper.pose);
     let (mut on_table, mut on_blocks) = (0, 0);
     for (c, rig_camera) in cameras.iter().enumerate() {

@@ -7,7 +7,7 @@ use burn::prelude::*;
 use sgrv2::eval::closed_loop;
 use sgrv2::model::SgrV2Config;
 use sgrv2::policy::{Policy, PolicyConfig};
-use sgrv2::sim::{demonstrate, task_by_name};
+use sgrv2::sim::{Palette, demonstrate, task_by_name};
 use sgrv2::train::{Augmentation, TrainConfig, TrainingSet, train};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -129,7 +129,9 @@ fn closed_loop_evaluation_fails_an_untrained_policy() {
     device.seed(11);
     let policy = Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &device).unwrap();
     let task = task_by_name("pick_and_lift").unwrap();
-    let report = closed_loop(&policy, task, &[100_000, 100_001, 100_002], |_, _| {}).unwrap();
+    let report =
+        closed_loop(&policy, task, &[100_000, 100_001, 100_002], Palette::Training, |_, _| {})
+            .unwrap();
     assert_eq!(report.episodes.len(), 3);
     assert_eq!(report.success_rate, 0.0, "{report:?}");
     assert!(report.episodes.iter().all(|e| e.steps >= 1 && e.steps <= 25));

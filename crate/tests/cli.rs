@@ -343,6 +343,20 @@ fn eval_json_reports_the_shipped_model_and_train_names_bad_options() {
     assert!(policy["offline"]["overall"]["position_error_m"].as_f64().unwrap() >= 0.0);
     let text = sgrv2(&args);
     assert!(String::from_utf8_lossy(&text.stdout).contains("closed-loop success"));
+    // The held-out palette is reported with the closed loop; a name that is none is refused.
+    let reach = model.with_file_name("reach_target");
+    let unseen = ["eval", "--model", reach.to_str().unwrap(), "--task", "reach_target"];
+    let unseen = [&unseen[..], &["--episodes", "1", "--heldout", "0"]].concat();
+    let out = sgrv2(&[&unseen[..], &["--colours", "unseen", "--json"]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["policies"][0]["closed_loop"]["palette"], "unseen");
+    let out = sgrv2(&[&unseen[..], &["--colours", "sepia"]].concat());
+    let error = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && error.contains("sepia") && error.contains("unseen"),
+        "{error}"
+    );
     // Bad options are named.
     let out = sgrv2(&["train", "--task", "no_such_task", "--out", "/tmp/never"]);
     assert!(!out.status.success());
@@ -380,7 +394,28 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
         assert_eq!(found[0].task.as_deref(), Some(name));
         let episode = sgrv2::data::import_episode(&files, &found[0]).unwrap();
         assert!(!sgrv2::data::discover_keyframes(&episode).is_empty(), "{name}");
+        // The task's semantic models ride beside its own, each copied whole.
+        for variant in task["variants"].as_array().unwrap() {
+            let folder = variant["model"].as_str().unwrap();
+            assert_eq!(variant["semantic"], "mobilenet_v2", "{folder}");
+            assert!(variant["name"].as_str().unwrap().starts_with(&format!("{name}_")));
+            let weights = std::fs::metadata(dir.join(folder).join("model.safetensors")).unwrap();
+            assert_eq!(weights.len(), variant["modelBytes"].as_u64().unwrap());
+        }
     }
+    let variants: Vec<&str> = tasks
+        .iter()
+        .flat_map(|t| t["variants"].as_array().unwrap())
+        .map(|v| v["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        variants,
+        [
+            "reach_target_mobilenet_v2",
+            "push_button_mobilenet_v2",
+            "slide_block_to_color_target_mobilenet_v2"
+        ]
+    );
     let out = sgrv2(&["site", "--out", d, "--models", m, "--default-task", "fly"]);
     assert!(String::from_utf8(out.stderr).unwrap().contains("--default-task fly"));
     std::fs::remove_dir_all(&dir).unwrap();

@@ -126,9 +126,9 @@ fn policy_predicts_from_a_real_observation() {
 #[wasm_bindgen_test]
 fn the_task_suite_runs_in_the_browser() {
     use sgrv2::data::KeyframeAction;
-    use sgrv2::sim::{Env, task_by_name};
+    use sgrv2::sim::{Env, Palette, task_by_name};
     let task = task_by_name("stack_blocks").unwrap();
-    let mut env = Env::new(task, 3);
+    let mut env = Env::new(task, 3, Palette::Training);
     assert_eq!(env.observe().cameras.len(), 4);
     let mut last = None;
     for w in task.expert(env.scene()) {

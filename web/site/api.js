@@ -8,6 +8,7 @@ export function createApi() {
     status: 'loading',
     backend: null,
     task: null,
+    model: null,
     lastPrediction: null,
     lastPredictionData: null,
     lastError: null,
@@ -33,6 +34,10 @@ export function bindApi({ api, episodes, evaluator, tasks, view }) {
     selectTask: async (task) => {
       known('task', tasks.names(), task);
       return episodes.selectTask(task);
+    },
+    selectModel: async (name) => {
+      known('model', tasks.models(api.task).map((m) => m.name), name);
+      return episodes.selectModel(name);
     },
     selectKeyframe: (index) => episodes.selectKeyframe(index),
     setColorMode: async (mode) => {

@@ -36,8 +36,10 @@ function startEngine(module) {
     page.engine = startEngine(module);
     page.tasks.forget();
     page.episodes.forget();
+    const { model } = api;
     page.engine.initBackend('cpu')
       .then((info) => { status.showBackend(info); return api.task ? page.episodes.selectTask(api.task) : null; })
+      .then(() => (model && model !== api.task ? page.episodes.selectModel(model) : null))
       .then(() => status.showError(`${error.message} — restarted on the CPU`))
       .catch((e) => status.showError(e));
   };
@@ -47,6 +49,7 @@ function startEngine(module) {
 function bindControls() {
   const { episodes, status, view } = page;
   $('task-select').addEventListener('change', (e) => episodes.selectTask(e.target.value).catch(() => {}));
+  $('model-select').addEventListener('change', (e) => episodes.selectModel(e.target.value).catch(() => {}));
   $('backend-select').addEventListener('change', (e) => episodes.switchBackend(e.target.value).catch(() => {}));
   $('color-mode').addEventListener('change', (e) => view.setColorMode(e.target.value));
   $('votes').addEventListener('change', (e) => view.setVotes(e.target.checked));

@@ -1,4 +1,4 @@
-// The closed-loop panel: the suite's simulator in the worker, driven by the selected task's model —
+// The closed-loop panel: the suite's simulator in the worker, driven by the selected model —
 // reset a seed (from the manifest's `evalSeedOffset`, the seeds `sgrv2 eval` uses), step, or run to
 // the end; a log line per step, each step's prediction drawn with the cameras after it.
 import { $ } from './dom.js';
@@ -45,10 +45,11 @@ export class ClosedLoopPanel {
     const { api, engine, episodes, view } = this.page;
     const seed = Number($('sim-seed').value);
     episodes.supersede();
-    const start = await engine.simReset(api.task, seed);
-    this.model = api.task;
+    const colours = $('sim-colours').value;
+    const start = await engine.simReset(api.task, seed, colours);
+    this.model = api.model;
     $('sim-log').replaceChildren();
-    this.log(`${start.task} with model ${this.model}, seed ${seed}: reset`);
+    this.log(`${start.task} with model ${this.model}, seed ${seed}, ${colours} colours: reset`);
     view.showCameras(start.cameras);
     this.done = false;
   }

@@ -78,8 +78,9 @@ export class EngineClient {
   }
 
   // Request::SimReset -> SimStartRecord.
-  simReset(task, seed) {
-    return this.request({ simReset: { task, seed } });
+  // palette: 'training' | 'unseen' (the distractors' colours).
+  simReset(task, seed, palette = 'training') {
+    return this.request({ simReset: { task, seed, palette } });
   }
 
   // Request::SimStep -> SimStepRecord.
@@ -93,7 +94,7 @@ export class EngineClient {
   }
 
   // Request::EvalClosedLoop -> sgrv2::eval::EpisodeOutcome ({seed, success, steps, blocked}).
-  evalClosedLoop(model, task, seed) {
-    return this.request({ evalClosedLoop: { model, task, seed } });
+  evalClosedLoop(model, task, seed, palette = 'training') {
+    return this.request({ evalClosedLoop: { model, task, seed, palette } });
   }
 }

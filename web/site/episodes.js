@@ -1,6 +1,6 @@
 // The task / episode / timeline controller: what the view shows — a task's sample episode, a dropped
 // episode or a dropped scan — with its keyframe timeline and the prediction of each entry (cached per
-// backend, model and episode); switching the task or the backend; the benchmark. Only the latest
+// backend, model and episode); switching the task, its model or the backend; the benchmark. Only the latest
 // request draws: a slow reply to an earlier click never overwrites a later one.
 import { $ } from './dom.js';
 import { withBytes } from './drop.js';
@@ -34,13 +34,13 @@ export class Episodes {
 
   cacheKey(index) {
     const { api } = this.page;
-    return `${api.backend}|${api.task}|${this.episodeId}|${index}`;
+    return `${api.backend}|${api.model}|${this.episodeId}|${index}`;
   }
 
   async predictEntry(index) {
     const key = this.cacheKey(index);
     if (!this.cache.has(key)) {
-      this.cache.set(key, await this.page.engine.predictKeyframe(this.page.api.task, this.episodeId, index));
+      this.cache.set(key, await this.page.engine.predictKeyframe(this.page.api.model, this.episodeId, index));
     }
     return this.cache.get(key);
   }
@@ -103,7 +103,17 @@ export class Episodes {
     });
   }
 
-  // Shows `task`'s sample episode with its model.
+  // `task` and its model `model` become the selected ones, the model selector listing the task's.
+  useTask(task, model = task) {
+    const { api, tasks } = this.page;
+    api.task = task;
+    api.model = model;
+    $('task-select').value = task;
+    $('model-select').replaceChildren(...tasks.models(task).map((m) => new Option(m.label, m.name)));
+    $('model-select').value = model;
+  }
+
+  // Shows `task`'s sample episode with its own model.
   selectTask(task) {
     const { api, tasks } = this.page;
     return this.page.status.action(async () => {
@@ -115,10 +125,28 @@ export class Episodes {
         $('task-select').value = api.task ?? '';
         throw error;
       }
-      api.task = task;
-      $('task-select').value = task;
+      this.useTask(task);
       this.showEpisode(info, `sample episode (seed ${tasks.entry(task).episodeSeed})`);
       this.drawIfLatest(token, await this.predictEntry(0));
+      return api.lastPrediction;
+    });
+  }
+
+  // Predicts what is shown (the episode's current entry, or the scan) with the selected task's model
+  // `name` (the task's own or one of its variants).
+  selectModel(name) {
+    const { api, engine, tasks } = this.page;
+    return this.page.status.action(async () => {
+      const token = this.supersede();
+      try {
+        await tasks.ensureModel(api.task, name);
+      } finally {
+        $('model-select').value = api.model;
+      }
+      this.useTask(api.task, name);
+      if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
+      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
+      this.renderTimeline();
       return api.lastPrediction;
     });
   }
@@ -136,14 +164,14 @@ export class Episodes {
       }
       status.showBackend(info);
       if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
-      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.task));
+      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
       this.renderTimeline();
       return info;
     });
   }
 
   // What a drop does: `File`s or `{path, bytes}`; an episode shows with its own task's model when
-  // the site has one, else the selected model.
+  // the site has one (and it is not the selected task), else the selected model.
   showFiles(files) {
     const { api, engine, manifest, tasks } = this.page;
     return this.page.status.action(async () => {
@@ -155,15 +183,14 @@ export class Episodes {
         const info = result.episodes[0];
         if (info.task && info.task !== api.task && tasks.has(info.task)) {
           await tasks.ensure(info.task);
-          api.task = info.task;
-          $('task-select').value = info.task;
+          this.useTask(info.task);
         }
         const more = result.episodes.length > 1 ? ` (first of ${result.episodes.length})` : '';
-        this.showEpisode(info, `dropped episode ${info.name}${more}, model ${api.task}`);
+        this.showEpisode(info, `dropped episode ${info.name}${more}, model ${api.model}`);
         this.drawIfLatest(token, await this.predictEntry(0));
       } else {
         this.showScan(result.scan);
-        this.drawIfLatest(token, await engine.predictScan(api.task));
+        this.drawIfLatest(token, await engine.predictScan(api.model));
       }
       return api.lastPrediction;
     });
@@ -176,7 +203,7 @@ export class Episodes {
       if (!this.episodeId) throw new Error('benchmark: select an episode first');
       const times = [];
       for (let k = 0; k < runs; k++) {
-        const record = await engine.predictKeyframe(api.task, this.episodeId, this.index);
+        const record = await engine.predictKeyframe(api.model, this.episodeId, this.index);
         times.push(Math.round(record.timings.networkMs * 10) / 10);
       }
       return times;

@@ -1,4 +1,4 @@
-// The evaluator: a model (or all) over its bundled sample episode (offline errors, an `OfflineRecord`
+// The evaluator: a model (or all, every task's own and its variants) over its task's sample episode (offline errors, an `OfflineRecord`
 // of web/src/protocol.rs) and over N fresh closed-loop seeds of its task (from the manifest's
 // `evalSeedOffset`, the seeds `sgrv2 eval` uses; an `EpisodeOutcome` each), with a progress bar, a
 // table in the paper's style, a chart, and JSON / CSV downloads.
@@ -23,39 +23,43 @@ export class Evaluator {
     $('eval-csv').addEventListener('click', () => this.download('csv'));
   }
 
-  // options: {models: 'selected' | 'all', seeds: N}; defaults from the form.
+  // options: {models: 'selected' | 'all', seeds: N, colours: 'training' | 'unseen'}; defaults from
+  // the form.
   run(options = {}) {
     const { api, manifest, status, tasks } = this.page;
     const firstSeed = manifest.evalSeedOffset;
     const which = options.models ?? $('eval-models').value;
+    const colours = options.colours ?? $('eval-colours').value;
+    if (!['training', 'unseen'].includes(colours)) return Promise.reject(new Error(`colours ${JSON.stringify(colours)}: unknown; give training or unseen`));
     const seeds = Math.max(1, Math.min(200, Math.floor(options.seeds ?? Number($('eval-seeds').value) ?? 5)));
     if (!Number.isFinite(seeds)) return Promise.reject(new Error(`closed-loop seeds: ${$('eval-seeds').value} is not a number`));
-    const selected = which === 'all' ? tasks.names() : [api.task];
+    const selected = which === 'all' ? tasks.allModels() : [{ task: api.task, model: api.model }];
     return status.action(async () => {
       const progress = $('eval-progress');
       const total = selected.length * (seeds + 1);
       let done = 0;
       const rows = [];
       const started = performance.now();
-      for (const task of selected) {
-        showProgress(progress, done, total, `${task}: loading`);
-        const sample = await tasks.ensure(task);
-        showProgress(progress, done, total, `${task}: offline errors on the sample episode`);
-        const offline = await this.page.engine.evalOffline(task, sample.id);
+      for (const { task, model } of selected) {
+        showProgress(progress, done, total, `${model}: loading`);
+        const sample = await tasks.ensureModel(task, model);
+        showProgress(progress, done, total, `${model}: offline errors on the sample episode`);
+        const offline = await this.page.engine.evalOffline(model, sample.id);
         done += 1;
         const episodes = [];
         for (let k = 0; k < seeds; k++) {
-          showProgress(progress, done, total, `${task}: closed-loop seed ${firstSeed + k} (${k + 1} of ${seeds})`);
-          episodes.push(await this.page.engine.evalClosedLoop(task, task, firstSeed + k));
+          showProgress(progress, done, total, `${model}: closed-loop seed ${firstSeed + k} (${k + 1} of ${seeds})`);
+          episodes.push(await this.page.engine.evalClosedLoop(model, task, firstSeed + k, colours));
           done += 1;
         }
         const successes = episodes.filter((e) => e.success).length;
-        rows.push({ task, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
+        rows.push({ task, model, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
       }
       showProgress(progress, total, total, `done in ${((performance.now() - started) / 1000).toFixed(1)} s`);
       this.results = {
         backend: api.backend,
         seedsPerTask: seeds,
+        colours,
         firstSeed,
         average: rows.reduce((s, r) => s + r.successRate, 0) / rows.length,
         tasks: rows,
@@ -71,14 +75,14 @@ export class Evaluator {
     const table = document.createElement('table');
     table.className = 'results';
     const head = document.createElement('tr');
-    for (const h of ['task', 'success %', 'position error', 'rotation error', 'gripper', 'collision']) {
+    for (const h of ['model', 'success %', 'position error', 'rotation error', 'gripper', 'collision']) {
       head.append(Object.assign(document.createElement('th'), { textContent: h }));
     }
     table.append(head);
     for (const row of r.tasks) {
       const tr = document.createElement('tr');
       const o = row.offline;
-      for (const cell of [row.task, (row.successRate * 100).toFixed(0), `${(o.positionErrorM * 100).toFixed(1)} cm`,
+      for (const cell of [row.model, (row.successRate * 100).toFixed(0), `${(o.positionErrorM * 100).toFixed(1)} cm`,
         `${o.rotationErrorDeg.toFixed(1)}°`, `${(o.gripperAccuracy * 100).toFixed(0)} %`, `${(o.collisionAccuracy * 100).toFixed(0)} %`]) {
         tr.append(Object.assign(document.createElement('td'), { textContent: cell }));
       }
@@ -91,7 +95,7 @@ export class Evaluator {
     }
     table.append(avg);
     const caption = document.createElement('caption');
-    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per task (from ${r.firstSeed}); offline errors on the sample episode; ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
+    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per model (from ${r.firstSeed}, ${r.colours} distractor colours); offline errors on the sample episode; ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
     table.prepend(caption);
     $('eval-results').replaceChildren(table, this.chart());
     $('eval-downloads').hidden = false;
@@ -99,12 +103,12 @@ export class Evaluator {
 
   chart() {
     const rows = this.results.tasks;
-    const [w, barH, gap, left] = [360, 16, 6, 170];
+    const [w, barH, gap, left] = [420, 16, 6, 250];
     const h = rows.length * (barH + gap) + 24;
-    const chart = svg('svg', { viewBox: `0 0 ${w} ${h}`, class: 'chart', role: 'img', 'aria-label': 'closed-loop success per task' });
+    const chart = svg('svg', { viewBox: `0 0 ${w} ${h}`, class: 'chart', role: 'img', 'aria-label': 'closed-loop success per model' });
     rows.forEach((row, i) => {
       const y = i * (barH + gap);
-      chart.append(svg('text', { x: left - 6, y: y + barH - 4, 'text-anchor': 'end' }, row.task));
+      chart.append(svg('text', { x: left - 6, y: y + barH - 4, 'text-anchor': 'end' }, row.model));
       chart.append(svg('rect', { x: left, y, width: w - left - 40, height: barH, class: 'track' }));
       chart.append(svg('rect', { x: left, y, width: (w - left - 40) * row.successRate, height: barH, class: 'fill' }));
       chart.append(svg('text', { x: w - 36, y: y + barH - 4 }, `${(row.successRate * 100).toFixed(0)} %`));
@@ -119,12 +123,12 @@ export class Evaluator {
     if (kind === 'json') {
       text = JSON.stringify(this.results, null, 2);
     } else {
-      const lines = ['task,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
+      const lines = ['task,model,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
       for (const r of this.results.tasks) {
         const o = r.offline;
-        lines.push([r.task, r.successRate, r.seeds.length, o.positionErrorM, o.rotationErrorDeg, o.gripperAccuracy, o.collisionAccuracy].join(','));
+        lines.push([r.task, r.model, r.successRate, r.seeds.length, o.positionErrorM, o.rotationErrorDeg, o.gripperAccuracy, o.collisionAccuracy].join(','));
       }
-      lines.push(`average,${this.results.average},,,,,`);
+      lines.push(`average,,${this.results.average},,,,,`);
       text = `${lines.join('\n')}\n`;
     }
     const blob = new Blob([text], { type: kind === 'json' ? 'application/json' : 'text/csv' });

@@ -1,14 +1,19 @@
 // The site's tasks (manifest.json, typed in crate/src/site/manifest.rs): each task's shipped model
 // and sample episode, fetched with a progress bar and loaded into the engine once (and again after
-// the worker is restarted).
+// the worker is restarted), and the task's other models (its `variants`: those with a semantic
+// branch), fetched when first chosen.
 import { $ } from './dom.js';
 import { fetchBytes, showProgress } from './fetch.js';
+
+const percent = (success) => (success == null ? 'not evaluated' : `${Math.round(success * 100)} % closed loop`);
 
 export class Tasks {
   constructor(page) {
     this.page = page;
     // The sample episode's `EpisodeInfo` of every task loaded into the current engine.
     this.samples = new Map();
+    // The names of the variants loaded into the current engine.
+    this.variants = new Set();
   }
 
   names() {
@@ -26,9 +31,41 @@ export class Tasks {
     return entry;
   }
 
+  // The models of `task`, its own first: `{name, label, model, modelBytes}` (`model` the folder).
+  models(task) {
+    const entry = this.entry(task);
+    const own = { name: task, label: `${entry.network}, geometric (${percent(entry.shippedSuccess)})`, model: entry.model, modelBytes: entry.modelBytes };
+    const variants = (entry.variants ?? []).map((v) => ({
+      name: v.name,
+      label: `${v.network} + ${v.semantic ?? 'no'} semantic branch (${percent(v.shippedSuccess)})`,
+      model: v.model,
+      modelBytes: v.modelBytes,
+    }));
+    return [own, ...variants];
+  }
+
+  // Every model of the site as `{task, model}` (the evaluator's `all`).
+  allModels() {
+    return this.names().flatMap((task) => this.models(task).map((m) => ({ task, model: m.name })));
+  }
+
   // A new engine has none of them.
   forget() {
     this.samples.clear();
+    this.variants.clear();
+  }
+
+  // The model folder `model` (`{model, modelBytes}`): its config.json text and its weights,
+  // `onBytes(n)` hearing the weights' progress.
+  static async fetchModel(model, onBytes) {
+    const url = `data/${model.model}config.json`;
+    return Promise.all([
+      fetch(url).then((r) => {
+        if (!r.ok) throw new Error(`${url}: the server answered ${r.status}`);
+        return r.text();
+      }),
+      fetchBytes(`data/${model.model}model.safetensors`, model.modelBytes, onBytes),
+    ]);
   }
 
   // The `EpisodeInfo` of `task`'s sample episode, its model (named after the task) and the episode
@@ -41,18 +78,28 @@ export class Tasks {
     const done = { model: 0, episode: 0 };
     const report = () => showProgress(progress, done.model + done.episode, total,
       `${task}: ${((done.model + done.episode) / 1e6).toFixed(2)} of ${(total / 1e6).toFixed(2)} MB`);
-    const [config, weights, episode] = await Promise.all([
-      fetch(`data/${entry.model}config.json`).then((r) => {
-        if (!r.ok) throw new Error(`data/${entry.model}config.json: the server answered ${r.status}`);
-        return r.text();
-      }),
-      fetchBytes(`data/${entry.model}model.safetensors`, entry.modelBytes, (n) => { done.model = n; report(); }),
+    const [[config, weights], episode] = await Promise.all([
+      Tasks.fetchModel(entry, (n) => { done.model = n; report(); }),
       fetchBytes(`data/${entry.episode}`, entry.episodeBytes, (n) => { done.episode = n; report(); }),
     ]).finally(() => { progress.hidden = true; });
     const { engine } = this.page;
     await engine.loadModel(task, config, weights);
     const info = await engine.loadEpisodeZip(`sample:${task}`, entry.episode, episode);
     this.samples.set(task, info);
+    return info;
+  }
+
+  // `task`'s sample episode as `ensure` gives it, with `task`'s model `name` loaded too.
+  async ensureModel(task, name) {
+    const info = await this.ensure(task);
+    if (name === task || this.variants.has(name)) return info;
+    const model = this.models(task).find((m) => m.name === name);
+    if (!model) throw new Error(`model ${name}: not a model of ${task} (${this.models(task).map((m) => m.name).join(', ')})`);
+    const progress = $('load-progress');
+    const [config, weights] = await Tasks.fetchModel(model, (n) => showProgress(progress, n, model.modelBytes,
+      `${name}: ${(n / 1e6).toFixed(2)} of ${(model.modelBytes / 1e6).toFixed(2)} MB`)).finally(() => { progress.hidden = true; });
+    await this.page.engine.loadModel(name, config, weights);
+    this.variants.add(name);
     return info;
   }
 }

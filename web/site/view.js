@@ -107,14 +107,24 @@ export class View {
     if (this.prediction) this.show(this.prediction);
   }
 
+  // RGB, a head's weights (viridis, with the scale), or the semantic features' principal
+  // components as RGB (RGB itself for a model without a semantic branch, said in the legend).
   applyColors() {
     const p = this.prediction;
-    document.getElementById('scale').hidden = this.colorMode === 'rgb';
+    const semantic = this.colorMode === 'semantic';
+    document.getElementById('scale').hidden = this.colorMode === 'rgb' || semantic;
+    const note = document.getElementById('semantic-note');
     if (!p) return;
     const { xyz, colors, weights } = p.cloud;
-    const head = weights[this.colorMode];
-    const usable = head && head.length * 3 === xyz.length;
-    this.viewer.setColors(this.colorMode === 'rgb' || !usable ? colors : weightColors(head));
+    const hasSemantic = p.cloud.semantic.length === xyz.length;
+    note.hidden = !semantic || hasSemantic;
+    if (semantic) {
+      this.viewer.setColors(hasSemantic ? p.cloud.semantic : colors);
+    } else {
+      const head = weights[this.colorMode];
+      const usable = head && head.length * 3 === xyz.length;
+      this.viewer.setColors(this.colorMode === 'rgb' || !usable ? colors : weightColors(head));
+    }
     this.requestFrame();
   }
 

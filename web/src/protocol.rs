@@ -16,7 +16,7 @@ use sgrv2::data::BoundsFit;
 use sgrv2::eval::{KeyframeError, KeyframeMetrics, OfflineReport};
 use sgrv2::geometry::SceneBounds;
 use sgrv2::policy::StageTimings;
-use sgrv2::sim::StepResult;
+use sgrv2::sim::{Palette, StepResult};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 
@@ -82,6 +82,9 @@ pub enum Request {
         task: String,
         /// The scene's seed.
         seed: Seed,
+        /// The distractors' palette (`training`, the default, or `unseen`).
+        #[serde(default)]
+        palette: Palette,
     },
     /// One keyframe step of the run: observe, predict, execute. Reply: [`SimStepRecord`].
     SimStep {
@@ -105,6 +108,9 @@ pub enum Request {
         task: String,
         /// The scene's seed.
         seed: Seed,
+        /// The distractors' palette (`training`, the default, or `unseen`).
+        #[serde(default)]
+        palette: Palette,
     },
 }
 
@@ -387,6 +393,10 @@ pub struct CloudRecord {
     pub targets: Float32Array,
     /// Every head's weight per point.
     pub weights: HeadWeights,
+    /// `[N * 3]` the points' semantic features as RGB bytes (their first three principal
+    /// components); empty without a semantic branch.
+    #[serde(with = "serde_wasm_bindgen::preserve")]
+    pub semantic: Uint8Array,
 }
 
 /// Weights per point, `[N]` each (one without a decoder).
@@ -515,13 +525,15 @@ pub async fn dispatch(request: JsValue) -> Result<JsValue, JsError> {
             reply(&engine::import_files(files, bounds.unwrap_or(SceneBounds::RLBENCH))?)
         }
         Request::PredictScan { model } => reply(&engine::predict_scan(&model).await?),
-        Request::SimReset { task, seed } => reply(&engine::sim_reset(&task, seed.0)?),
+        Request::SimReset { task, seed, palette } => {
+            reply(&engine::sim_reset(&task, seed.0, palette)?)
+        }
         Request::SimStep { model } => reply(&engine::sim_step(&model).await?),
         Request::EvalOffline { model, episode } => {
             reply(&engine::eval_offline(&model, &episode).await?)
         }
-        Request::EvalClosedLoop { model, task, seed } => {
-            reply(&engine::eval_closed_loop(&model, &task, seed.0).await?)
+        Request::EvalClosedLoop { model, task, seed, palette } => {
+            reply(&engine::eval_closed_loop(&model, &task, seed.0, palette).await?)
         }
     }
 }

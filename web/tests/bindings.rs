@@ -127,6 +127,9 @@ async fn bad_input_is_refused_with_a_message_naming_it() {
     let reset = [("task", "reach_target".into()), ("seed", (-1.5).into())];
     let error = call("simReset", &reset).await.unwrap_err();
     assert!(error.contains("-1.5"), "{error}");
+    let reset = [("task", "reach_target".into()), ("seed", 3.into()), ("palette", "sepia".into())];
+    let error = call("simReset", &reset).await.unwrap_err();
+    assert!(error.contains("sepia") && error.contains("unseen"), "{error}");
 }
 
 #[wasm_bindgen_test]
@@ -148,6 +151,11 @@ async fn a_closed_loop_run_ends_within_25_steps() {
     assert!(
         call("simReset", &reset("no_such_task", 0.0)).await.unwrap_err().contains("no_such_task")
     );
+    // The same layout with distractors in held-out colours.
+    let unseen =
+        [("task", "reach_target".into()), ("seed", 100_000.into()), ("palette", "unseen".into())];
+    let other = call("simReset", &unseen).await.unwrap();
+    assert_eq!(length(&other, "cameras"), 4);
 }
 
 #[wasm_bindgen_test]

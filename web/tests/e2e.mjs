@@ -232,6 +232,31 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     // CPU latency of the network, 5 fresh predictions of the first keyframe.
     figures.cpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
 
+    // The task's semantic model, chosen in the model selector: it predicts on the same keyframe.
+    assert.equal(await page.locator('#model-select option').count(), 2, 'push_button and its semantic model');
+    await page.selectOption('#model-select', 'push_button_mobilenet_v2');
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.model === 'push_button_mobilenet_v2', null, { timeout: 120000 });
+    const semantic = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.ok(semantic.error.positionM < 0.2, `the semantic model's first keyframe is off by ${semantic.error.positionM} m`);
+    figures.cpuSemanticNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(3));
+    // Its per-point semantic features as colours: one RGB per point, and a view unlike RGB's.
+    const semanticColours = await page.evaluate(() => window.sgrv2.lastPredictionData.cloud.semantic.length);
+    assert.equal(semanticColours, 3 * semantic.points);
+    await page.evaluate(() => window.sgrv2.setColorMode('rgb'));
+    await nextFrame(page);
+    const semanticRgb = await canvasStats(page);
+    await page.evaluate(() => window.sgrv2.setColorMode('semantic'));
+    await nextFrame(page);
+    const semanticView = await canvasStats(page);
+    assert.notEqual(semanticView.hash, semanticRgb.hash, 'the semantic colours changed the view');
+    assert.ok(await page.locator('#semantic-note').isHidden(), 'no "no semantic branch" note for a semantic model');
+    await page.screenshot({ path: join(out, 'page-semantic.png') });
+    await page.evaluate(() => window.sgrv2.selectModel('push_button'));
+    assert.ok(await page.locator('#semantic-note').isVisible(), 'the geometric model says it has no semantic features');
+    await page.evaluate(() => window.sgrv2.setColorMode('rgb'));
+    const semanticModel = await refusal({ name: 'selectModel', arg: 'push_button_clip' });
+    assert.ok(semanticModel.includes('push_button, push_button_mobilenet_v2'), semanticModel);
+
     const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
     assert.deepEqual(outside, [], 'no request leaves the site');
     assert.deepEqual(errors.filter((e) => !e.includes('garbage.bin')), [], 'no other console errors');
@@ -280,23 +305,42 @@ test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1
       const weights = Object.fromEntries(Object.entries(p.cloud.weights).map(([k, v]) => [k, Array.from(v)]));
       return { ...p, cloud: { xyz: Array.from(p.cloud.xyz), targets: Array.from(p.cloud.targets), weights }, cameras: [] };
     });
+    // The largest difference of two predictions' outputs.
+    const maxDifference = (gpu, cpu) => {
+      let worst = 0;
+      const compare = (a, b) => {
+        assert.equal(a.length, b.length);
+        for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+      };
+      compare(gpu.position, cpu.position);
+      compare(gpu.quaternion, cpu.quaternion);
+      compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
+      for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.cloud.weights[head], cpu.cloud.weights[head]);
+      compare(gpu.cloud.targets, cpu.cloud.targets);
+      return worst;
+    };
     const gpu = await plain();
     figures.webgpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
     await page.evaluate(() => window.sgrv2.setBackend('cpu'));
     const cpu = await plain();
     assert.equal(cpu.backend, 'cpu');
-    let worst = 0;
-    const compare = (a, b) => {
-      assert.equal(a.length, b.length);
-      for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
-    };
-    compare(gpu.position, cpu.position);
-    compare(gpu.quaternion, cpu.quaternion);
-    compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
-    for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.cloud.weights[head], cpu.cloud.weights[head]);
-    compare(gpu.cloud.targets, cpu.cloud.targets);
+    const worst = maxDifference(gpu, cpu);
     figures.webgpuVsCpuMaxDifference = worst;
     assert.ok(worst <= 1e-3, `WebGPU and CPU differ by ${worst}`);
+
+    // The task's semantic model (the MobileNetV2 trunk on the four cameras) on both backends.
+    const task = await page.evaluate(() => window.sgrv2.task);
+    const semantic = await page.evaluate((t) => window.sgrv2.selectModel(`${t}_mobilenet_v2`).then(() => window.sgrv2.model), task);
+    assert.equal(semantic, `${task}_mobilenet_v2`);
+    const semanticCpu = await plain();
+    await page.evaluate(() => window.sgrv2.setBackend('webgpu'));
+    const semanticGpu = await plain();
+    assert.equal(semanticGpu.backend, 'webgpu');
+    assert.equal(semanticGpu.model, semantic);
+    figures.webgpuSemanticNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(3));
+    const semanticWorst = maxDifference(semanticGpu, semanticCpu);
+    figures.webgpuVsCpuSemanticMaxDifference = semanticWorst;
+    assert.ok(semanticWorst <= 1e-3, `WebGPU and CPU differ by ${semanticWorst} on ${semantic}`);
   } finally {
     await browser.close();
   }

@@ -6,7 +6,7 @@
 
 use crate::data::Observation;
 use crate::policy::{Policy, PolicyError, Prediction, read_sync};
-use crate::sim::{Env, StepResult, Task};
+use crate::sim::{Env, Palette, StepResult, Task};
 use serde::{Deserialize, Serialize};
 
 /// How one episode went.
@@ -57,9 +57,10 @@ pub struct ClosedLoopEpisode {
 }
 
 impl ClosedLoopEpisode {
-    /// The episode of `task` at `seed`, before its first step.
-    pub fn new(task: &'static dyn Task, seed: u64) -> Self {
-        Self { env: Env::new(task, seed), seed, outcome: None, observation: None }
+    /// The episode of `task` at `seed`, its distractors coloured from `palette`, before its first
+    /// step.
+    pub fn new(task: &'static dyn Task, seed: u64, palette: Palette) -> Self {
+        Self { env: Env::new(task, seed, palette), seed, outcome: None, observation: None }
     }
 
     /// The seed.
@@ -97,13 +98,14 @@ impl ClosedLoopEpisode {
     }
 }
 
-/// Runs the episode of `task` at `seed` to its end.
+/// Runs the episode of `task` at `seed` (distractors from `palette`) to its end.
 pub async fn run_episode(
     policy: &Policy,
     task: &'static dyn Task,
     seed: u64,
+    palette: Palette,
 ) -> Result<EpisodeOutcome, PolicyError> {
-    let mut episode = ClosedLoopEpisode::new(task, seed);
+    let mut episode = ClosedLoopEpisode::new(task, seed, palette);
     loop {
         episode.step(policy).await?;
         if let Some(outcome) = episode.outcome.take() {
@@ -117,28 +119,33 @@ pub async fn run_episode(
 pub struct ClosedLoopReport {
     /// The task.
     pub task: String,
+    /// The palette of the scenes' distractors (reports written before palettes read as training).
+    #[serde(default)]
+    pub palette: Palette,
     /// Fraction of successful episodes.
     pub success_rate: f64,
     /// Every episode.
     pub episodes: Vec<EpisodeOutcome>,
 }
 
-/// Runs `policy` on `task` for every seed in `seeds` with synchronous reads (the CPU backend, or
-/// native wgpu), calling `progress(done, total)` after each.
+/// Runs `policy` on `task` for every seed in `seeds` (distractors from `palette`) with synchronous
+/// reads (the CPU backend, or native wgpu), calling `progress(done, total)` after each.
 pub fn closed_loop(
     policy: &Policy,
     task: &'static dyn Task,
     seeds: &[u64],
+    palette: Palette,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<ClosedLoopReport, PolicyError> {
     let mut episodes = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
-        episodes.push(read_sync(run_episode(policy, task, seed))?);
+        episodes.push(read_sync(run_episode(policy, task, seed, palette))?);
         progress(i + 1, seeds.len());
     }
     let successes = episodes.iter().filter(|e| e.success).count();
     Ok(ClosedLoopReport {
         task: task.name().into(),
+        palette,
         success_rate: successes as f64 / episodes.len().max(1) as f64,
         episodes,
     })

@@ -7,7 +7,7 @@ use super::offline::{OfflineReport, offline};
 use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
 use crate::model::ModelError;
 use crate::policy::{PolicyError, PolicySource};
-use crate::sim::{DemoError, demonstrate, task_by_name};
+use crate::sim::{DemoError, Palette, demonstrate, task_by_name};
 use burn::prelude::Device;
 use serde::Serialize;
 
@@ -20,14 +20,24 @@ pub struct EvalSettings {
     pub episodes: u64,
     /// Seed of the first closed-loop episode.
     pub seed: u64,
+    /// The palette of the closed-loop scenes' distractors (the held-out demonstrations keep the
+    /// training colours).
+    pub palette: Palette,
     /// Held-out demonstrations for the offline errors (seeds from [`HELDOUT_SEED_OFFSET`]).
     pub heldout: u64,
 }
 
 impl EvalSettings {
-    /// `episodes` closed-loop episodes of `task` from [`EVAL_SEED_OFFSET`], 5 held-out demonstrations.
+    /// `episodes` closed-loop episodes of `task` from [`EVAL_SEED_OFFSET`] in the training colours,
+    /// 5 held-out demonstrations.
     pub fn new(task: &str, episodes: u64) -> Self {
-        Self { task: task.into(), episodes, seed: EVAL_SEED_OFFSET, heldout: 5 }
+        Self {
+            task: task.into(),
+            episodes,
+            seed: EVAL_SEED_OFFSET,
+            palette: Palette::Training,
+            heldout: 5,
+        }
     }
 }
 
@@ -109,7 +119,7 @@ pub fn evaluate(
     let mut policies = Vec::new();
     for source in models {
         let policy = source.load(device)?;
-        let closed = closed_loop(&policy, task, &seeds, |done, total| {
+        let closed = closed_loop(&policy, task, &seeds, settings.palette, |done, total| {
             progress(EvalProgress { model: source.path(), episode: done, episodes: total })
         })?;
         let offline = offline(&policy, &heldout)?;

@@ -32,6 +32,9 @@ pub struct SgrV2Output {
     pub point_weights_collision: Tensor<2>,
     /// Every point's own probabilities, for the dense losses.
     pub point_probs: PointProbs,
+    /// `[B, S, N]` the per-point semantic features the encoder fused, with the semantic branch
+    /// (set by [`super::SgrV2::forward_traced`]; the heads never see them).
+    pub semantic: Option<Tensor<3>>,
 }
 
 /// Every point's probabilities (each group of the last head layer's logits softmaxed once, for the
@@ -207,6 +210,7 @@ impl PointHeads {
             point_weights_gripper: w_grip,
             point_weights_collision: w_coll,
             point_probs,
+            semantic: None,
         }
     }
 }

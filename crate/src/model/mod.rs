@@ -1,7 +1,7 @@
 //! The SGRv2 network in burn: presets, the PointNeXt blocks (one file each), the action heads, the
 //! index plan that FPS / ball query / 3-NN compute in plain Rust before the tensor forward, and its
-//! weights under the authors' state-dict names ([`weights`], and their PyTorch checkpoints natively,
-//! [`torch_checkpoint`]); the semantic branch's 2-D encoders
+//! weights under the authors' state-dict names ([`weights`], and their PyTorch checkpoints,
+//! [`torch_checkpoint`] on [`torch_pickle`]); the semantic branch's 2-D encoders
 //! ([`semantic`]). Uses [`crate::geometry`] alone; the policy around the network (preprocessing,
 //! decoding, the model folder) is [`crate::policy`].
 
@@ -25,8 +25,8 @@ pub mod set_abstraction;
 pub mod sgrv2;
 #[cfg(feature = "parity")]
 pub mod tensor_file;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod torch_checkpoint;
+pub mod torch_pickle;
 pub mod trace;
 pub mod weights;
 

@@ -189,7 +189,7 @@ impl SgrV2 {
 
         let network = &self.point_network;
         let semantic = self.semantic_features(input, trace);
-        let stages = network.encoder.forward(features, semantic, &input.plan, trace);
+        let stages = network.encoder.forward(features, semantic.clone(), &input.plan, trace);
         let (decoded, xyz) = match &network.decoder {
             Some(decoder) => {
                 let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]
@@ -204,7 +204,7 @@ impl SgrV2 {
         };
         let head = network.head.forward(decoded); // [B, 256, N]
         trace.record("head_out".into(), &head);
-        self.heads.forward(head.swap_dims(1, 2), xyz, trace)
+        SgrV2Output { semantic, ..self.heads.forward(head.swap_dims(1, 2), xyz, trace) }
     }
 
     /// Trainable parameters (BatchNorm's running statistics are not counted, as in PyTorch), the

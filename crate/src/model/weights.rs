@@ -8,6 +8,7 @@
 //! is not needed. A leading wrapper prefix (`_sgr_net.module.` in the authors' checkpoints,
 //! `module.` from DataParallel) is dropped.
 
+use super::torch_checkpoint::{is_torch_checkpoint, torch_to_safetensors};
 use super::{ModelError, SgrV2};
 use burn::store::{
     ApplyError, ApplyResult, BurnToPyTorchAdapter, FloatCastAdapter, ModuleAdapter, ModuleSnapshot,
@@ -96,15 +97,28 @@ pub struct LoadReport {
     pub unexpected: Vec<String>,
 }
 
-/// Loads weights from safetensors bytes into `model`. Fails, naming every tensor, when the file
-/// lacks one of the network's tensors or holds one of the wrong shape; tensors the network does not
-/// use are listed in the report. A network with a semantic trunk loads it from the file's
-/// `semantic_model.*` entries, under the trunk's own names. `file` names the source in messages.
+/// Loads weights from safetensors bytes, or a PyTorch checkpoint's (the authors' `torch.save`d
+/// state dict or training checkpoint, [`super::torch_checkpoint`]), into `model`. Fails, naming
+/// every tensor, when the file lacks one of the network's tensors or holds one of the wrong shape;
+/// tensors the network does not use are listed in the report. A network with a semantic trunk
+/// loads it from the file's `semantic_model.*` entries, under the trunk's own names. `file` names
+/// the source in messages.
 pub fn load_weights(
     model: &mut SgrV2,
     bytes: Vec<u8>,
     file: &str,
 ) -> Result<LoadReport, ModelError> {
+    let bytes = match (is_safetensors(&bytes), is_torch_checkpoint(&bytes)) {
+        (true, _) => bytes,
+        (false, true) => torch_to_safetensors(&bytes, file)?,
+        (false, false) => {
+            return Err(ModelError::Weights {
+                file: file.into(),
+                reason: "not a PyTorch checkpoint (the zip torch.save writes), nor safetensors"
+                    .into(),
+            });
+        }
+    };
     let Some(mut trunk) = model.semantic_model.take() else {
         return load_safetensors(model, bytes, file, AUTHORS_TO_OURS, to_authors_name);
     };
@@ -205,13 +219,6 @@ pub(crate) fn load_report(
     Ok(LoadReport { applied: result.applied.len(), unexpected: result.unused.clone() })
 }
 
-/// A tensor's shape in PyTorch's layout from burn's: burn-store's PyTorch adapter transposes the
-/// `Linear` weights, the only 2-D tensors of these networks.
-#[cfg(not(target_arch = "wasm32"))]
-pub(crate) fn pytorch_layout(shape: &[usize]) -> Vec<usize> {
-    if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
-}
-
 /// Saves `model`'s weights as safetensors bytes under the authors' names (a semantic trunk under
 /// `semantic_model.` and its own names).
 pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
@@ -261,7 +268,7 @@ pub fn is_safetensors(bytes: &[u8]) -> bool {
 }
 
 /// Loads weights from a file: safetensors, or a PyTorch checkpoint of the authors' (a `torch.save`d
-/// state dict, or their training's `SGR_Agent.pt`; [`super::torch_checkpoint`]).
+/// state dict, or their training's `SGR_Agent.pt`), as [`load_weights`] does.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn load_weights_file(
     model: &mut SgrV2,
@@ -270,11 +277,7 @@ pub fn load_weights_file(
     let shown = path.display().to_string();
     let bytes = std::fs::read(path)
         .map_err(|e| ModelError::Weights { file: shown.clone(), reason: e.to_string() })?;
-    if is_safetensors(&bytes) {
-        load_weights(model, bytes, &shown)
-    } else {
-        super::torch_checkpoint::load_torch_file(model, path)
-    }
+    load_weights(model, bytes, &shown)
 }
 
 /// Saves weights to a safetensors file.

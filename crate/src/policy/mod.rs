@@ -11,6 +11,7 @@
 //! - [`clip_input`]: the authors' camera image (on `[-1, 1]`) -> the CLIP trunk's input, CLIP's
 //!   normalization and the 128 -> 256 bilinear resize.
 //! - [`semantic_input`]: an observation's cameras -> the semantic trunk's input, by encoder.
+//! - [`semantic_colours`]: the per-point semantic features as colours (principal components).
 //! - [`folder`]: the model folder (`config.json` + `model.safetensors`), from bytes or a directory.
 //!
 //! [`Observation`]: crate::data::Observation
@@ -24,6 +25,7 @@ pub mod predict;
 pub mod prediction;
 pub mod preprocess;
 pub mod resample;
+pub mod semantic_colours;
 pub mod semantic_input;
 
 pub use config::PolicyConfig;

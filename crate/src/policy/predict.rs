@@ -6,6 +6,7 @@
 use super::config::PolicyConfig;
 use super::prediction::{PolicyError, Prediction, StageTimings};
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
+use super::semantic_colours::principal_colours;
 use super::semantic_input::{camera_images, camera_maps};
 use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
@@ -35,12 +36,14 @@ struct Raw {
     collision_probs: Vec<f32>,
     point_targets: Vec<f32>,
     weights: [Vec<f32>; 4],
+    /// `[S * N]` the per-point semantic features, channel-major (empty without the branch).
+    semantic: Vec<f32>,
 }
 
-/// Every output the prediction reads, flattened (batch 1).
-fn output_tensors(out: SgrV2Output) -> [Tensor<1>; 9] {
+/// Every output the prediction reads, flattened (batch 1), and the semantic features' channels.
+fn output_tensors(out: SgrV2Output) -> (Vec<Tensor<1>>, usize) {
     let flat = |t: Tensor<2>| t.flatten::<1>(0, 1);
-    [
+    let mut tensors = vec![
         flat(out.translation),
         out.rotation_probs.flatten::<1>(0, 2),
         flat(out.gripper_probs),
@@ -50,7 +53,10 @@ fn output_tensors(out: SgrV2Output) -> [Tensor<1>; 9] {
         flat(out.point_weights_rotation),
         flat(out.point_weights_gripper),
         flat(out.point_weights_collision),
-    ]
+    ];
+    let channels = out.semantic.as_ref().map_or(0, |s| s.dims()[1]);
+    tensors.extend(out.semantic.map(|s| s.flatten::<1>(0, 2)));
+    (tensors, channels)
 }
 
 fn raw_from(values: Vec<Vec<f32>>) -> Raw {
@@ -63,6 +69,7 @@ fn raw_from(values: Vec<Vec<f32>>) -> Raw {
         collision_probs: next(),
         point_targets: next(),
         weights: [next(), next(), next(), next()],
+        semantic: next(),
     }
 }
 
@@ -164,8 +171,9 @@ impl Policy {
         let prepared = self.prepare(source, proprio)?;
         let t = Instant::now();
         let out = self.model.forward(&prepared.input);
-        let mut values = Vec::with_capacity(9);
-        for tensor in output_tensors(out) {
+        let (tensors, semantic_channels) = output_tensors(out);
+        let mut values = Vec::with_capacity(tensors.len());
+        for tensor in tensors {
             let data = tensor
                 .into_data_async()
                 .await
@@ -176,7 +184,7 @@ impl Policy {
             );
         }
         let network_ms = prepared.semantic_ms + elapsed_ms(t);
-        Ok(self.decode(prepared, raw_from(values), network_ms))
+        Ok(self.decode(prepared, raw_from(values), semantic_channels, network_ms))
     }
 
     fn prepare(&self, source: PointSource<'_>, proprio: [f32; 4]) -> Result<Prepared, PolicyError> {
@@ -232,7 +240,13 @@ impl Policy {
         Ok(Some((maps, taps)))
     }
 
-    fn decode(&self, prepared: Prepared, raw: Raw, network_ms: f64) -> Prediction {
+    fn decode(
+        &self,
+        prepared: Prepared,
+        raw: Raw,
+        semantic_channels: usize,
+        network_ms: f64,
+    ) -> Prediction {
         let t = Instant::now();
         let bounds = &self.config.bounds;
         let bins = self.config.network.rotation_bins;
@@ -256,6 +270,7 @@ impl Policy {
             .collect();
         let [wt, wr, wg, wc] = raw.weights;
         let cloud = prepared.points.cloud;
+        let semantic_colours = principal_colours(&raw.semantic, semantic_channels, cloud.xyz.len());
         Prediction {
             action,
             rotation_bins,
@@ -268,6 +283,7 @@ impl Policy {
             weights_rotation: wr,
             weights_gripper: wg,
             weights_collision: wc,
+            semantic_colours,
             timings: StageTimings {
                 crop_and_sampling_ms: prepared.crop_and_sampling_ms,
                 index_plan_ms: prepared.index_plan_ms,

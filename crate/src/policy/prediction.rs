@@ -44,6 +44,9 @@ pub struct Prediction {
     pub weights_gripper: Vec<f32>,
     /// Collision weights per point.
     pub weights_collision: Vec<f32>,
+    /// Every point's semantic features as a colour, their first three principal components over
+    /// the cloud ([`super::semantic_colours::principal_colours`]); empty without a semantic branch.
+    pub semantic_colours: Vec<[u8; 3]>,
     /// Stage times.
     pub timings: StageTimings,
 }

@@ -8,7 +8,8 @@
 
 use super::env::{FrameSignals, observation};
 use super::motion::{actuate, move_to};
-use super::tasks::{Task, Waypoint, reset};
+use super::scene::Scene;
+use super::tasks::{Palette, Task, Waypoint, reset};
 use crate::data::{Episode, Observation};
 use crate::geometry::SceneBounds;
 use thiserror::Error;
@@ -64,16 +65,25 @@ pub fn record_demonstration(
     seed: u64,
     render: bool,
 ) -> Result<Demonstration, DemoError> {
-    let mut scene = reset(task, seed);
+    record_in_scene(task, seed, reset(task, seed, Palette::Training), render)
+}
+
+/// Records the expert of `task` on `scene`, the scene of `seed` as a study changed it (the episode
+/// and any error are named by `seed`).
+pub fn record_in_scene(
+    task: &'static dyn Task,
+    seed: u64,
+    mut scene: Scene,
+    render: bool,
+) -> Result<Demonstration, DemoError> {
     let waypoints = task.expert(&scene);
     let name = format!("{} seed {seed}", task.name());
     let mut frames: Vec<Observation> = Vec::new();
-    let record =
-        |scene: &super::scene::Scene, speed: f64, ignore: bool, frames: &mut Vec<Observation>| {
-            let label = format!("{name} frame {}", frames.len());
-            let signals = FrameSignals { joint_speed: speed, ignore_collisions: ignore };
-            frames.push(observation(task, scene, label, signals, render));
-        };
+    let record = |scene: &Scene, speed: f64, ignore: bool, frames: &mut Vec<Observation>| {
+        let label = format!("{name} frame {}", frames.len());
+        let signals = FrameSignals { joint_speed: speed, ignore_collisions: ignore };
+        frames.push(observation(task, scene, label, signals, render));
+    };
     record(&scene, 0.0, false, &mut frames);
     let mut keyframes = Vec::with_capacity(waypoints.len());
     for (k, w) in waypoints.iter().enumerate() {
@@ -86,7 +96,7 @@ pub fn record_demonstration(
             .max((angle / RADIANS_PER_FRAME).ceil() as usize);
         // Record a frame each time the motion passes the next n-th of its substeps.
         let mut recorded = 0;
-        let mut pending: Vec<super::scene::Scene> = Vec::new();
+        let mut pending: Vec<Scene> = Vec::new();
         move_to(&mut scene, &w.pose, w.ignore_collisions, &SceneBounds::RLBENCH, |s, k, total| {
             while recorded < n && k * n >= (recorded + 1) * total {
                 recorded += 1;

@@ -8,7 +8,7 @@ use super::motion::{actuate, move_to};
 use super::render::render_rig;
 use super::rig::rig;
 use super::scene::Scene;
-use super::tasks::{Task, reset};
+use super::tasks::{Palette, Task, reset};
 use crate::data::{KeyframeAction, Observation};
 use crate::geometry::{Pose, SceneBounds};
 use serde::{Deserialize, Serialize};
@@ -68,20 +68,21 @@ pub fn observation(
 pub struct Env {
     task: &'static dyn Task,
     seed: u64,
+    palette: Palette,
     scene: Scene,
     steps: usize,
     last: Option<StepResult>,
 }
 
 impl Env {
-    /// The task's episode for `seed`.
-    pub fn new(task: &'static dyn Task, seed: u64) -> Self {
-        Self { task, seed, scene: reset(task, seed), steps: 0, last: None }
+    /// The task's episode for `seed`, its distractors coloured from `palette`.
+    pub fn new(task: &'static dyn Task, seed: u64, palette: Palette) -> Self {
+        Self { task, seed, palette, scene: reset(task, seed, palette), steps: 0, last: None }
     }
 
-    /// Starts over with a new seed.
+    /// Starts over with a new seed (the same palette).
     pub fn reset(&mut self, seed: u64) {
-        *self = Self::new(self.task, seed);
+        *self = Self::new(self.task, seed, self.palette);
     }
 
     /// The task.

@@ -7,6 +7,7 @@
 pub mod demo;
 pub mod env;
 pub mod motion;
+pub mod palette;
 pub mod render;
 pub mod rig;
 pub mod robot;
@@ -17,4 +18,5 @@ pub mod tasks;
 
 pub use demo::{DemoError, Demonstration, demonstrate};
 pub use env::{Env, StepResult};
+pub use palette::Palette;
 pub use tasks::{ExpertYaw, Task, Waypoint, all_tasks, task_by_name};

@@ -1,9 +1,10 @@
 //! Writes the site's data folder: `models/<task>/` (each shipped model's `config.json` and
-//! `model.safetensors`), `episodes/<task>.zip` (the suite's expert at a held-out seed, as a zip of
+//! `model.safetensors`, and those of the task's other models, `models/<task>_<encoder>/`, with a
+//! semantic branch), `episodes/<task>.zip` (the suite's expert at a held-out seed, as a zip of
 //! RLBench's episode layout, which the page reads with the same importer as a dropped zip), and
 //! `manifest.json`.
 
-use super::manifest::{SiteManifest, SiteTask};
+use super::manifest::{SiteManifest, SiteModel, SiteTask};
 use crate::data::rlbench::VariationFolder;
 use crate::data::{DataError, zip_file_map};
 use crate::eval::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
@@ -60,6 +61,41 @@ fn shipped_success(dir: &Path) -> Option<f64> {
     serde_json::from_str::<serde_json::Value>(&text).ok()?["model"]["success_rate"].as_f64()
 }
 
+/// Copies the model folder `models/<name>/` to the site's `models/<name>/`: its parsed config, the
+/// folder relative to the data folder, and the size of its weights.
+fn copy_model(
+    models: &Path,
+    out: &Path,
+    name: &str,
+) -> Result<(PolicyConfig, String, u64), SiteError> {
+    let dir = models.join(name);
+    let config_path = dir.join("config.json");
+    let config = read(&config_path)?;
+    let parsed: PolicyConfig = serde_json::from_slice(&config).map_err(|e| SiteError::File {
+        file: config_path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    let weights = read(&dir.join("model.safetensors"))?;
+    let model = format!("models/{name}/");
+    write(&out.join(&model).join("config.json"), &config)?;
+    write(&out.join(&model).join("model.safetensors"), &weights)?;
+    Ok((parsed, model, weights.len() as u64))
+}
+
+/// The names of `task`'s other model folders in `models` (`<task>_<suffix>/` with weights), sorted.
+fn variant_names(models: &Path, task: &str) -> Vec<String> {
+    let prefix = format!("{task}_");
+    let mut names: Vec<String> = std::fs::read_dir(models)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|n| n.starts_with(&prefix) && models.join(n).join("model.safetensors").is_file())
+        .collect();
+    names.sort();
+    names
+}
+
 /// Writes the site's data under `out` from the model folders in `models` (`models/<task>/`), with
 /// sample episodes at `seed`; `log` hears one line per task.
 pub fn build_site(
@@ -77,16 +113,21 @@ pub fn build_site(
             log(&format!("{}: no model.safetensors, task left out of the site", dir.display()));
             continue;
         }
-        let config_path = dir.join("config.json");
-        let config = read(&config_path)?;
-        let parsed: PolicyConfig = serde_json::from_slice(&config).map_err(|e| {
-            SiteError::File { file: config_path.display().to_string(), reason: e.to_string() }
-        })?;
+        let (parsed, model, model_bytes) = copy_model(models, out, task.name())?;
         bounds.get_or_insert(parsed.bounds);
-        let weights = read(&dir.join("model.safetensors"))?;
-        let model = format!("models/{}/", task.name());
-        write(&out.join(&model).join("config.json"), &config)?;
-        write(&out.join(&model).join("model.safetensors"), &weights)?;
+        let mut variants = Vec::new();
+        for name in variant_names(models, task.name()) {
+            let (config, model, model_bytes) = copy_model(models, out, &name)?;
+            log(&format!("{name}: model {:.2} MB", model_bytes as f64 / 1e6));
+            variants.push(SiteModel {
+                semantic: config.network.semantic_encoder.map(|e| e.name().to_string()),
+                network: config.network.name.clone(),
+                model,
+                model_bytes,
+                shipped_success: shipped_success(&models.join(&name)),
+                name,
+            });
+        }
 
         let demo = demonstrate(task, seed)?;
         let mut folder =
@@ -98,7 +139,7 @@ pub fn build_site(
         log(&format!(
             "{}: model {:.2} MB, sample episode (seed {seed}, {} frames) {:.2} MB",
             task.name(),
-            weights.len() as f64 / 1e6,
+            model_bytes as f64 / 1e6,
             demo.episode.frames.len(),
             zip.len() as f64 / 1e6
         ));
@@ -108,11 +149,12 @@ pub fn build_site(
             instruction: task.instruction().into(),
             network: parsed.network.name.clone(),
             model,
-            model_bytes: weights.len() as u64,
+            model_bytes,
             episode,
             episode_bytes: zip.len() as u64,
             episode_seed: seed,
             shipped_success: shipped_success(&dir),
+            variants,
         });
     }
     let bounds = bounds.ok_or_else(|| SiteError::NoModels(models.display().to_string()))?;

@@ -28,6 +28,28 @@ pub struct SiteTask {
     pub episode_seed: u64,
     /// The shipped model's closed-loop success (its `eval.json`), when it was evaluated.
     pub shipped_success: Option<f64>,
+    /// The task's other shipped models (`models/<task>_<encoder>/`: those with a semantic branch),
+    /// which the page offers beside the task's own.
+    #[serde(default)]
+    pub variants: Vec<SiteModel>,
+}
+
+/// A shipped model beside a task's own.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SiteModel {
+    /// Its name: the folder's (`pick_and_lift_mobilenet_v2`), the name the page loads it under.
+    pub name: String,
+    /// The 2-D encoder of its semantic branch (`mobilenet_v2`), `None` without one.
+    pub semantic: Option<String>,
+    /// The network preset's name.
+    pub network: String,
+    /// The model folder, relative to the site's data folder (ends with `/`).
+    pub model: String,
+    /// Size of its `model.safetensors`.
+    pub model_bytes: u64,
+    /// Its closed-loop success (its `eval.json`), when it was evaluated.
+    pub shipped_success: Option<f64>,
 }
 
 /// The whole manifest.

@@ -9,4 +9,4 @@ pub mod manifest;
 
 #[cfg(not(target_arch = "wasm32"))]
 pub use build::{SiteError, build_site};
-pub use manifest::{SiteManifest, SiteTask};
+pub use manifest::{SiteManifest, SiteModel, SiteTask};

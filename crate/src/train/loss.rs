@@ -165,6 +165,7 @@ mod tests {
                 gripper: group(),
                 collision: group(),
             },
+            semantic: None,
         };
         let targets = Targets {
             translation: floats(vec![0.0; 3], [1, 3]),

@@ -7,6 +7,7 @@ use super::models::policy;
 use super::{js_error, suite_task, with_state};
 use crate::protocol::OfflineRecord;
 use sgrv2::eval::{EpisodeOutcome, offline_async, run_episode};
+use sgrv2::sim::Palette;
 use wasm_bindgen::prelude::*;
 
 /// Offline errors of `model` on episode `id` (metres, degrees, accuracies).
@@ -16,13 +17,14 @@ pub async fn eval_offline(model: &str, id: &str) -> Result<OfflineRecord, JsErro
     Ok(report.map_err(js_error)?.into())
 }
 
-/// One closed-loop episode of `task` at `seed` with `model`.
+/// One closed-loop episode of `task` at `seed` (distractors from `palette`) with `model`.
 pub async fn eval_closed_loop(
     model: &str,
     task: &str,
     seed: u64,
+    palette: Palette,
 ) -> Result<EpisodeOutcome, JsError> {
     let found = suite_task(task)?;
     let (_, policy) = with_state(|s| policy(s, model))?;
-    run_episode(&policy, found, seed).await.map_err(js_error)
+    run_episode(&policy, found, seed, palette).await.map_err(js_error)
 }

@@ -52,6 +52,7 @@ pub fn prediction_record(prediction: Prediction, context: Context<'_>) -> Predic
         weights_rotation,
         weights_gripper,
         weights_collision,
+        semantic_colours,
         timings,
     } = prediction;
     PredictionRecord {
@@ -77,6 +78,7 @@ pub fn prediction_record(prediction: Prediction, context: Context<'_>) -> Predic
                 gripper: Float32Array::from(&weights_gripper[..]),
                 collision: Float32Array::from(&weights_collision[..]),
             },
+            semantic: Uint8Array::from(semantic_colours.as_flattened()),
         },
         cameras: context.observation.map(camera_images).unwrap_or_default(),
     }

@@ -8,12 +8,13 @@ use super::record::{Context, camera_images, prediction_record};
 use super::{js_error, suite_task, with_state};
 use crate::protocol::{SimStartRecord, SimStepRecord};
 use sgrv2::eval::ClosedLoopEpisode;
+use sgrv2::sim::Palette;
 use wasm_bindgen::prelude::*;
 
-/// Starts a closed-loop run of `task` at `seed`, replacing any run.
-pub fn sim_reset(task: &str, seed: u64) -> Result<SimStartRecord, JsError> {
+/// Starts a closed-loop run of `task` at `seed` (distractors from `palette`), replacing any run.
+pub fn sim_reset(task: &str, seed: u64, palette: Palette) -> Result<SimStartRecord, JsError> {
     let found = suite_task(task)?;
-    let mut episode = ClosedLoopEpisode::new(found, seed);
+    let mut episode = ClosedLoopEpisode::new(found, seed, palette);
     let reply =
         SimStartRecord { task: found.name(), seed, cameras: camera_images(episode.observation()) };
     with_state(|s| {

@@ -6,6 +6,7 @@ use crate::options::{BackendArg, ModelArg};
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate};
 use sgrv2::policy::PolicySource;
+use sgrv2::sim::Palette;
 use sgrv2::train::last_checkpoints;
 use std::path::PathBuf;
 
@@ -32,6 +33,10 @@ pub struct Args {
     /// Held-out demonstrations for the offline errors.
     #[arg(long, default_value_t = 5)]
     heldout: u64,
+    /// The closed-loop scenes' distractor colours: `training` (those of every demonstration) or
+    /// `unseen` (held-out twins no demonstration shows; the same layouts).
+    #[arg(long, default_value = "training", value_parser = parse_palette)]
+    colours: Palette,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -39,14 +44,19 @@ pub struct Args {
     backend: BackendArg,
 }
 
-fn table(r: &EvalReport) {
+fn parse_palette(name: &str) -> Result<Palette, String> {
+    Palette::from_name(name).ok_or_else(|| format!("`{name}`: give `training` or `unseen`"))
+}
+
+fn table(r: &EvalReport, palette: Palette) {
     outln!(
-        "task {}: closed-loop success {:.1} % +- {:.1} ({} polic{})",
+        "task {}: closed-loop success {:.1} % +- {:.1} ({} polic{}, {} colours)",
         r.task,
         100.0 * r.success_rate,
         100.0 * r.success_spread,
         r.policies.len(),
-        if r.policies.len() == 1 { "y" } else { "ies" }
+        if r.policies.len() == 1 { "y" } else { "ies" },
+        palette.name()
     );
     outln!(
         "{:<48} {:>9} {:>12} {:>12} {:>9} {:>10}",
@@ -126,13 +136,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         task: args.task.clone(),
         episodes: args.episodes,
         seed: args.seed,
+        palette: args.colours,
         heldout: args.heldout,
     };
     let report = evaluate_with_progress(&models, &settings, &args.backend, args.json)?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        table(&report);
+        table(&report, args.colours);
     }
     Ok(())
 }

@@ -159,7 +159,10 @@ pub fn semantic_layers(args: &SemanticLayersArgs) -> anyhow::Result<()> {
     let mut names = Vec::new();
     for seed in args.first_seed..args.first_seed + args.scenes {
         // Every object's points are labelled; the study scene is built around the first.
-        let first = sgrv2::sim::Env::new(task, seed).scene().objects[0].name.clone();
+        let first = sgrv2::sim::Env::new(task, seed, sgrv2::sim::Palette::Training).scene().objects
+            [0]
+        .name
+        .clone();
         let study = StudyScene::new(task, &args.task, seed, &first)?;
         if names.is_empty() {
             names = study.env.scene().objects.iter().map(|o| o.name.clone()).collect();

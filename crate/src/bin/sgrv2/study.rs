@@ -28,6 +28,8 @@ pub enum Study {
     YawProbe(crate::yaw_probe::YawProbeArgs),
     /// Which MobileNetV2 block tells the scene's objects apart at the points (a linear probe).
     SemanticLayers(crate::semantic_layers::SemanticLayersArgs),
+    /// Two demonstrations that differ only in one object's yaw (the two-scene over-fitting test).
+    TwinScenes(crate::twin_scenes::TwinScenesArgs),
 }
 
 /// Options shared by the studies.
@@ -359,5 +361,6 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
         Study::YawCue(args) => crate::yaw_cue::yaw_cue(args),
         Study::YawProbe(args) => crate::yaw_probe::yaw_probe(args),
         Study::SemanticLayers(args) => crate::semantic_layers::semantic_layers(args),
+        Study::TwinScenes(args) => crate::twin_scenes::twin_scenes(args),
     }
 }

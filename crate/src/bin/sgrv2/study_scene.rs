@@ -6,7 +6,7 @@ use anyhow::Context;
 use sgrv2::data::Observation;
 use sgrv2::sim::render::hit_objects;
 use sgrv2::sim::rig::rig;
-use sgrv2::sim::{Env, Task};
+use sgrv2::sim::{Env, Palette, Task};
 
 /// First seed of the studies' scenes, which no training or evaluation uses.
 pub const FIRST_SEED: u64 = 300_000;
@@ -31,7 +31,7 @@ impl StudyScene {
         seed: u64,
         object: &str,
     ) -> anyhow::Result<Self> {
-        let env = Env::new(task, seed);
+        let env = Env::new(task, seed, Palette::Training);
         let scene = env.scene();
         let index = scene
             .find(object)

@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::PolicyConfig;
-use sgrv2::sim::demonstrate;
+use sgrv2::sim::{demonstrate, task_by_name};
 use sgrv2::train::plot::{Series, line_chart, smooth};
 use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train_on};
 use std::path::{Path, PathBuf};
@@ -31,7 +31,8 @@ pub enum Ablation {
 /// Which rotation label a yaw-perturbed example carries.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum YawLabel {
-    /// What the suite task's expert would do in the turned scene (for `--data`: `turns`).
+    /// What the suite task's expert would do in the turned scene (for `--data`: the rule of the
+    /// episodes' suite task when they all name one, else `turns`).
     Expert,
     /// Turned with the scene, as the authors do.
     Turns,
@@ -359,10 +360,19 @@ pub fn loss_curve(log: &[StepLog], title: &str) -> String {
 
 /// Runs `sgrv2 train`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let config = train_config(args)?;
+    let mut config = train_config(args)?;
     let device = args.backend.device()?;
     let episodes =
         demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;
+    if let (YawLabel::Expert, None) = (args.yaw_label, &args.task) {
+        // --data: the label rule of the episodes' suite task, when they all name the same one.
+        let mut tasks = episodes.iter().map(|e| e.task.as_deref().and_then(task_by_name));
+        if let Some(Some(first)) = tasks.next()
+            && tasks.all(|t| t.is_some_and(|t| t.name() == first.name()))
+        {
+            config.augmentation.label_yaw = first.expert_yaw();
+        }
+    }
     let set = TrainingSet::new(episodes, config.demo_augmentation, config.policy.bounds);
     eprintln!(
         "training {} ({} parameters) on {} samples from {} demonstrations: {} steps of batch {}",

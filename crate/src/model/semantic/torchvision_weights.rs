@@ -1,5 +1,5 @@
 //! torchvision's MobileNetV2 weights, read from torchvision's own `.pth` (a `torch.save`d state
-//! dict, 314 entries) by burn-store's PyTorch reader, under torchvision's names.
+//! dict, 314 entries; [`crate::model::torch_checkpoint`]), under torchvision's names.
 //!
 //! Our names differ from torchvision's only inside a block: its `nn.Sequential` indices
 //! (`conv.0` ... `conv.3`, which shift when a block has no expansion, as `features.1` has not) are
@@ -8,10 +8,6 @@
 //! and [`OURS_TO_TORCHVISION`] are the whole table. burn-store's PyTorch adapter transposes the
 //! `Linear` weight and renames BatchNorm's `weight` / `bias`; the 52 `num_batches_tracked` are not
 //! needed.
-//!
-//! burn-store reads a checkpoint from a path only (its reader keeps the file open and reads each
-//! tensor's storage lazily; from memory it reads a bare pickle without tensors), so the loader is
-//! native-only.
 
 use crate::model::weights::Renames;
 
@@ -20,9 +16,9 @@ use {
     super::MobileNetV2,
     crate::model::{
         ModelError,
-        weights::{LoadReport, load_report, pytorch_layout},
+        torch_checkpoint::torch_to_safetensors,
+        weights::{LoadReport, load_safetensors},
     },
-    burn::store::{ModuleSnapshot, PytorchStore},
 };
 
 /// torchvision's names -> ours, applied in order (regex, replacement).
@@ -68,24 +64,18 @@ pub fn to_torchvision_name(path: &str) -> String {
 
 /// Loads torchvision's `.pth` at `path` into `model`. Fails, naming the file and every tensor at
 /// fault by torchvision's name, when the file cannot be read as a PyTorch checkpoint, lacks one of
-/// the network's tensors or holds one of the wrong shape (shapes in torchvision's layout); tensors
-/// the network does not use (`num_batches_tracked`) are listed in the report.
+/// the network's tensors or holds one of the wrong shape; tensors the network does not use
+/// (`num_batches_tracked`) are listed in the report.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn load_pth_file(
     model: &mut MobileNetV2,
     path: &std::path::Path,
 ) -> Result<LoadReport, ModelError> {
     let file = path.display().to_string();
-    let mut store = TORCHVISION_TO_OURS
-        .iter()
-        .fold(PytorchStore::from_file(path), |s, (from, to)| s.with_key_remapping(*from, *to))
-        .map_indices_contiguous(false)
-        .allow_partial(true)
-        .validate(false);
-    let result = model
-        .load_from(&mut store)
+    let bytes = std::fs::read(path)
         .map_err(|e| ModelError::Weights { file: file.clone(), reason: e.to_string() })?;
-    load_report(&result, &file, to_torchvision_name, pytorch_layout)
+    let tensors = torch_to_safetensors(&bytes, &file)?;
+    load_safetensors(model, tensors, &file, TORCHVISION_TO_OURS, to_torchvision_name)
 }
 
 #[cfg(test)]

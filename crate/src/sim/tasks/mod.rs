@@ -11,6 +11,7 @@ mod slide_block_to_color_target;
 mod stack_blocks;
 mod turn_tap;
 
+pub use super::palette::{Palette, colour, other_colours};
 use super::robot::START_POSE;
 use super::scene::{Gripper, MAX_GAP, Object, ObjectKind, Scene};
 use super::shapes::Shape;
@@ -39,8 +40,8 @@ pub trait Task: Sync {
     fn description(&self) -> &'static str;
     /// The instruction RLBench would store in `variation_descriptions.pkl`.
     fn instruction(&self) -> &'static str;
-    /// A randomized initial scene.
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene;
+    /// A randomized initial scene, its distractors coloured from `palette`.
+    fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene;
     /// The expert's keyframes from the initial scene.
     fn expert(&self, scene: &Scene) -> Vec<Waypoint>;
     /// Whether the task is done.
@@ -93,37 +94,12 @@ pub fn task_by_name(name: &str) -> Option<&'static dyn Task> {
     all_tasks().into_iter().find(|t| t.name() == name)
 }
 
-/// The initial scene of `task` for `seed`.
-pub fn reset(task: &dyn Task, seed: u64) -> Scene {
-    task.scene(&mut ChaCha8Rng::seed_from_u64(seed))
+/// The initial scene of `task` for `seed`, its distractors coloured from `palette`.
+pub fn reset(task: &dyn Task, seed: u64, palette: Palette) -> Scene {
+    task.scene(&mut ChaCha8Rng::seed_from_u64(seed), palette)
 }
 
 pub use crate::geometry::bounds::TABLE_TOP;
-
-/// RLBench-like colours by name.
-pub const COLOURS: [(&str, [f64; 3]); 10] = [
-    ("red", [0.9, 0.05, 0.05]),
-    ("green", [0.1, 0.7, 0.15]),
-    ("blue", [0.1, 0.2, 0.9]),
-    ("yellow", [0.95, 0.85, 0.1]),
-    ("cyan", [0.1, 0.8, 0.85]),
-    ("magenta", [0.85, 0.1, 0.8]),
-    ("orange", [0.95, 0.5, 0.05]),
-    ("teal", [0.0, 0.45, 0.45]),
-    ("white", [0.95, 0.95, 0.95]),
-    ("purple", [0.5, 0.15, 0.7]),
-];
-
-/// The colour called `name` (grey for an unknown name).
-pub fn colour(name: &str) -> [f64; 3] {
-    COLOURS.iter().find(|(n, _)| *n == name).map(|(_, c)| *c).unwrap_or([0.5; 3])
-}
-
-/// `n` colours other than `except`, drawn without repeats.
-pub fn other_colours(rng: &mut ChaCha8Rng, except: &str, n: usize) -> Vec<&'static str> {
-    let mut pool: Vec<&str> = COLOURS.iter().map(|(n, _)| *n).filter(|c| *c != except).collect();
-    (0..n.min(pool.len())).map(|_| pool.remove(rng.random_range(0..pool.len()))).collect()
-}
 
 /// The room (floor, walls, ceiling) and the wooden table with its white rim, the gripper at RLBench's
 /// start pose, open.

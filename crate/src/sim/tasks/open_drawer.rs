@@ -1,7 +1,7 @@
 //! `open_drawer`: grasp the drawer's handle (a contact grasp: collisions ignored) and pull the drawer
 //! open. The cabinet faces the robot at a random yaw, so the grasp turns with it.
 
-use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
+use super::{ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -128,7 +128,7 @@ impl Task for OpenDrawer {
         "open the drawer"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, _palette: Palette) -> Scene {
         let mut scene = base_scene();
         add_cabinet(&mut scene, rng, 0.0);
         scene

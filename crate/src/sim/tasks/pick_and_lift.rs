@@ -2,8 +2,8 @@
 //! blocks of other colours, and lift it to the green marker.
 
 use super::{
-    ExpertYaw, Task, Waypoint, above, base_scene, colour, cube, distance, other_colours, spread,
-    top_down, waypoint,
+    ExpertYaw, Palette, Task, Waypoint, above, base_scene, colour, cube, distance, other_colours,
+    spread, top_down, waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
@@ -39,14 +39,14 @@ impl Task for PickAndLift {
         "pick up the red block and lift it up to the target"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
         let spots = spread(rng, 3, [0.0, 0.4], [-0.3, 0.3], 0.12);
         let mut names = vec!["red"];
         // The lift marker is green: distractors take other colours.
         let mut others = other_colours(rng, "red", 3);
         others.retain(|c| *c != "green");
-        names.extend(others.into_iter().take(2));
+        names.extend(others.into_iter().take(2).map(|c| palette.paint(c)));
         for (i, (spot, c)) in spots.iter().zip(&names).enumerate() {
             let yaw = rng.random_range(-0.8..0.8);
             let name = if i == 0 { "block".to_string() } else { format!("distractor_{i}") };

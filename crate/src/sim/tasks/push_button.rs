@@ -1,7 +1,9 @@
 //! `push_button`: close the gripper above the button, then press its cap down (a contact motion, so
 //! collisions are ignored for it).
 
-use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, colour, top_down, waypoint};
+use super::{
+    ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, above, base_scene, colour, top_down, waypoint,
+};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -32,7 +34,7 @@ impl Task for PushButton {
         "push the red button"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, _palette: Palette) -> Scene {
         let mut scene = base_scene();
         let (x, y) = (rng.random_range(0.0..0.4), rng.random_range(-0.3..0.3));
         let at = |z: f64| Pose { position: [x, y, z], rotation: Quaternion::IDENTITY };

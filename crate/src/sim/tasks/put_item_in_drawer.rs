@@ -4,7 +4,8 @@
 use super::open_drawer::{TRAVEL, add_cabinet, cabinet_of};
 use super::pick_and_lift::grasp_yaw;
 use super::{
-    ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, colour, cube, top_down, waypoint,
+    ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, above, base_scene, colour, cube, top_down,
+    waypoint,
 };
 use crate::sim::scene::{ObjectKind, Scene};
 use nalgebra::Vector3;
@@ -31,7 +32,7 @@ impl Task for PutItemInDrawer {
         "put the item in the drawer"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, _palette: Palette) -> Scene {
         let mut scene = base_scene();
         let cabinet = add_cabinet(&mut scene, rng, OPEN.min(TRAVEL));
         // The item lies on the table clear of the cabinet and of the open drawer (with room for the

@@ -3,7 +3,8 @@
 //! low-dimensional state.
 
 use super::{
-    ExpertYaw, Task, Waypoint, base_scene, colour, distance, other_colours, top_down, waypoint,
+    ExpertYaw, Palette, Task, Waypoint, base_scene, colour, distance, other_colours, top_down,
+    waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
@@ -32,11 +33,11 @@ impl Task for ReachTarget {
         "reach the red target"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
         let names = ["target", "distractor_0", "distractor_1"];
         let mut colours = vec!["red"];
-        colours.extend(other_colours(rng, "red", 2));
+        colours.extend(other_colours(rng, "red", 2).into_iter().map(|c| palette.paint(c)));
         let mut placed: Vec<[f64; 3]> = Vec::new();
         while placed.len() < 3 {
             let p = [

@@ -3,7 +3,7 @@
 
 use super::pick_and_lift::SIDE;
 use super::{
-    ExpertYaw, TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours, spread,
+    ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours, spread,
     top_down, waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
@@ -40,11 +40,11 @@ impl Task for SlideBlockToColorTarget {
         "slide the block to the green target"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
         let spots = spread(rng, 5, [0.0, 0.42], [-0.32, 0.32], 0.16);
         let mut names = vec!["green"];
-        names.extend(other_colours(rng, "green", 3));
+        names.extend(other_colours(rng, "green", 3).into_iter().map(|c| palette.paint(c)));
         for (i, (spot, c)) in spots[1..].iter().zip(&names).enumerate() {
             let name = if i == 0 { "target".to_string() } else { format!("square_{c}") };
             let pose = Pose {

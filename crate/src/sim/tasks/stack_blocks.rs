@@ -3,8 +3,8 @@
 
 use super::pick_and_lift::{SIDE, grasp_yaw};
 use super::{
-    ExpertYaw, Task, Waypoint, above, base_scene, colour, cube, other_colours, planar_distance,
-    spread, top_down, waypoint,
+    ExpertYaw, Palette, Task, Waypoint, above, base_scene, colour, cube, other_colours,
+    planar_distance, spread, top_down, waypoint,
 };
 use crate::sim::scene::{ObjectKind, Scene};
 use rand::Rng;
@@ -26,7 +26,7 @@ impl Task for StackBlocks {
         "stack the red block on top of the blue block"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
         let spots = spread(rng, 4, [0.0, 0.4], [-0.3, 0.3], 0.13);
         let mut extra = other_colours(rng, "red", 4);
@@ -34,8 +34,8 @@ impl Task for StackBlocks {
         let names = [
             ("red_block", "red"),
             ("blue_block", "blue"),
-            ("distractor_0", extra[0]),
-            ("distractor_1", extra[1]),
+            ("distractor_0", palette.paint(extra[0])),
+            ("distractor_1", palette.paint(extra[1])),
         ];
         for ((name, c), spot) in names.iter().zip(&spots) {
             let yaw = rng.random_range(-0.8..0.8);

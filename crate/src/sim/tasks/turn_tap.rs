@@ -1,7 +1,7 @@
 //! `turn_tap`: grasp the tap's handle and turn it a quarter turn (the gripper rotates 90 degrees about
 //! the vertical while holding it).
 
-use super::{ExpertYaw, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
+use super::{ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, above, base_scene, top_down, waypoint};
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Joint, Link, Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
@@ -30,7 +30,7 @@ impl Task for TurnTap {
         "turn the tap"
     }
 
-    fn scene(&self, rng: &mut ChaCha8Rng) -> Scene {
+    fn scene(&self, rng: &mut ChaCha8Rng, _palette: Palette) -> Scene {
         let mut scene = base_scene();
         let (x, y) = (rng.random_range(0.05..0.4), rng.random_range(-0.3..0.3));
         let yaw: f64 = rng.random_range(-0.6..0.6);

@@ -15,14 +15,14 @@ pub struct Args {
 /// Runs `sgrv2 bench suite`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     use sgrv2::data::KeyframeAction;
-    use sgrv2::sim::{Env, all_tasks};
+    use sgrv2::sim::{Env, Palette, all_tasks};
     outln!("task suite, {} repeats, medians (single thread)", args.repeats);
     outln!("{:<30} {:>16} {:>20}", "task", "observe ms", "first expert step ms");
     for task in all_tasks() {
         let mut render = Vec::new();
         let mut step = Vec::new();
         for seed in 0..args.repeats.max(1) as u64 {
-            let mut env = Env::new(task, seed);
+            let mut env = Env::new(task, seed, Palette::Training);
             let t = Instant::now();
             let obs = env.observe();
             render.push(t.elapsed().as_secs_f64());
