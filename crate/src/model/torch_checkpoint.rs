@@ -121,7 +121,8 @@ fn open_legacy<'a>(bytes: &'a [u8], file: &str) -> Result<(Value, Storages<'a>),
         let size = dtypes.get(&key).map_or(1, |t: &StorageType| t.size());
         let count = bytes
             .get(at..at + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .map(u64::from_le_bytes)
             .ok_or_else(|| error(file, format!("storage `{key}`: truncated")))?;
         let start = at + 8;
         let end = usize::try_from(count)

@@ -234,14 +234,12 @@ impl Machine<'_> {
     }
 
     fn top_mut(&mut self) -> Result<&mut Value, PickleError> {
-        if self.stack.is_empty() {
-            return self.fail("the stack is empty");
-        }
-        Ok(self.stack.last_mut().expect("not empty"))
+        let at = self.at;
+        self.stack.last_mut().ok_or(PickleError { at, reason: "the stack is empty".into() })
     }
 
     fn set_items(&mut self, items: Vec<Value>) -> Result<(), PickleError> {
-        if items.len() % 2 != 0 {
+        if !items.len().is_multiple_of(2) {
             return self.fail("an odd number of dict items");
         }
         let at = self.at;
