@@ -164,7 +164,8 @@ fn trunk_entries(bytes: &[u8], file: &str) -> Result<Vec<u8>, ModelError> {
 }
 
 /// Loads safetensors `bytes` saved from PyTorch (float16 or float32) into `model`, its names
-/// renamed by `file_to_ours`; errors name `file` and every tensor at fault by `to_file_name`.
+/// renamed by `file_to_ours`; errors name `file` and every tensor at fault by `to_file_name`, with
+/// shapes in the file's (PyTorch's) layout.
 pub(crate) fn load_safetensors(
     model: &mut impl ModuleSnapshot,
     bytes: Vec<u8>,
@@ -185,7 +186,13 @@ pub(crate) fn load_safetensors(
     let result = model
         .load_from(&mut store)
         .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
-    load_report(&result, file, to_file_name, <[usize]>::to_vec)
+    load_report(&result, file, to_file_name, pytorch_layout)
+}
+
+/// A tensor's shape in PyTorch's layout from burn's: burn-store's PyTorch adapter transposes the
+/// `Linear` weights, the only 2-D tensors of these networks.
+fn pytorch_layout(shape: &[usize]) -> Vec<usize> {
+    if shape.len() == 2 { shape.iter().rev().copied().collect() } else { shape.to_vec() }
 }
 
 /// The report of a load whose `result` burn-store gave, or the error that names `file` and every
