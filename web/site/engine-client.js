@@ -53,6 +53,11 @@ export class EngineClient {
   }
 
   // Request::LoadModel -> ModelInfo; weights: Uint8Array.
+  // The config.json text of a network preset with the authors' bounds and sampling.
+  presetConfig(preset) {
+    return this.request({ presetConfig: { preset } });
+  }
+
   loadModel(name, configJson, weights) {
     return this.request({ loadModel: { name, configJson, weights } });
   }

@@ -170,14 +170,38 @@ export class Episodes {
     });
   }
 
+  // Loads a dropped checkpoint (`{path, bytes}`) as a model of its own, run as the network the form
+  // names, and makes it the selected model.
+  async loadCheckpoint(file) {
+    const { api, engine, tasks } = this.page;
+    const preset = $('checkpoint-preset').value;
+    const name = file.path.split('/').pop();
+    const started = performance.now();
+    const info = await engine.loadModel(name, await engine.presetConfig(preset), file.bytes);
+    const seconds = ((performance.now() - started) / 1000).toFixed(1);
+    tasks.addDropped(name, `${name} (${info.network}, ${(info.parameters / 1e6).toFixed(2)} M parameters, dropped; loaded in ${seconds} s)`);
+    this.useTask(api.task, name);
+  }
+
   // What a drop does: `File`s or `{path, bytes}`; an episode shows with its own task's model when
-  // the site has one (and it is not the selected task), else the selected model.
+  // the site has one (and it is not the selected task), else the selected model. A checkpoint
+  // (`.pth`, `.pt`, `.safetensors`) becomes the selected model, and what is shown is predicted
+  // again with it.
   showFiles(files) {
     const { api, engine, manifest, tasks } = this.page;
     return this.page.status.action(async () => {
-      const list = await withBytes(files);
-      if (list.length === 0) throw new Error('no files were given');
+      const all = await withBytes(files);
+      if (all.length === 0) throw new Error('no files were given');
+      const isCheckpoint = (f) => /\.(pth|pt|safetensors)$/i.test(f.path);
       const token = this.supersede();
+      for (const file of all.filter(isCheckpoint)) await this.loadCheckpoint(file);
+      const list = all.filter((f) => !isCheckpoint(f));
+      if (list.length === 0) {
+        if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
+        else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
+        this.renderTimeline();
+        return api.lastPrediction;
+      }
       const result = await engine.importFiles(list, manifest.bounds);
       if (result.type === 'episodes') {
         const info = result.episodes[0];

@@ -14,6 +14,8 @@ export class Tasks {
     this.samples = new Map();
     // The names of the variants loaded into the current engine.
     this.variants = new Set();
+    // Checkpoints dropped on the page, offered with every task: `{name, label}`.
+    this.dropped = [];
   }
 
   names() {
@@ -41,7 +43,12 @@ export class Tasks {
       model: v.model,
       modelBytes: v.modelBytes,
     }));
-    return [own, ...variants];
+    return [own, ...variants, ...this.dropped];
+  }
+
+  // A dropped checkpoint loaded into the engine as model `name`, offered from now on.
+  addDropped(name, label) {
+    this.dropped = [...this.dropped.filter((m) => m.name !== name), { name, label }];
   }
 
   // Every model of the site as `{task, model}` (the evaluator's `all`).
@@ -53,6 +60,7 @@ export class Tasks {
   forget() {
     this.samples.clear();
     this.variants.clear();
+    this.dropped = [];
   }
 
   // The model folder `model` (`{model, modelBytes}`): its config.json text and its weights,
@@ -92,7 +100,7 @@ export class Tasks {
   // `task`'s sample episode as `ensure` gives it, with `task`'s model `name` loaded too.
   async ensureModel(task, name) {
     const info = await this.ensure(task);
-    if (name === task || this.variants.has(name)) return info;
+    if (name === task || this.variants.has(name) || this.dropped.some((m) => m.name === name)) return info;
     const model = this.models(task).find((m) => m.name === name);
     if (!model) throw new Error(`model ${name}: not a model of ${task} (${this.models(task).map((m) => m.name).join(', ')})`);
     const progress = $('load-progress');

@@ -34,13 +34,19 @@ pub enum Request {
         /// `webgpu` or `cpu`.
         backend: Backend,
     },
+    /// The `config.json` text of a network preset with the authors' bounds and sampling, for a
+    /// weights file dropped without one (the authors' PyTorch checkpoints). Reply: a string.
+    PresetConfig {
+        /// `xl`, `l`, `b`, `s` or `tiny`.
+        preset: String,
+    },
     /// Loads a model onto the active backend, replacing one of the same name. Reply: [`ModelInfo`].
     LoadModel {
         /// The name later requests use for it.
         name: String,
         /// Its `config.json` text.
         config_json: String,
-        /// Its `model.safetensors` bytes.
+        /// Its weights: `model.safetensors` bytes, or a PyTorch checkpoint's.
         #[serde(with = "serde_wasm_bindgen::preserve")]
         weights: Uint8Array,
     },
@@ -512,6 +518,7 @@ pub async fn dispatch(request: JsValue) -> Result<JsValue, JsError> {
     match decode(request)? {
         Request::InitBackend { preference } => reply(&engine::init_backend(preference).await),
         Request::SetBackend { backend } => reply(&engine::set_backend(backend).await?),
+        Request::PresetConfig { preset } => reply(&engine::preset_config(&preset)?),
         Request::LoadModel { name, config_json, weights } => {
             reply(&engine::load_model(name, &config_json, weights.to_vec())?)
         }

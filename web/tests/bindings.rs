@@ -78,6 +78,20 @@ async fn ready_engine() {
 }
 
 #[wasm_bindgen_test]
+async fn a_preset_config_builds_a_model_and_an_unknown_preset_is_named() {
+    ready_engine().await;
+    let config = call("presetConfig", &[("preset", "s".into())]).await.unwrap();
+    let config = config.as_string().unwrap();
+    let (_, weights) = model_files();
+    let model = [("name", "s".into()), ("configJson", config.into()), ("weights", bytes(&weights))];
+    // The tiny weights do not fit the S network: the error names the tensors.
+    let error = call("loadModel", &model).await.unwrap_err();
+    assert!(error.contains("has shape") || error.contains("missing"), "{error}");
+    let error = call("presetConfig", &[("preset", "huge".into())]).await.unwrap_err();
+    assert!(error.contains("huge") && error.contains("xl, l, b, s, tiny"), "{error}");
+}
+
+#[wasm_bindgen_test]
 async fn a_zipped_episode_gives_predictions_with_what_the_view_draws() {
     ready_engine().await;
     let zip = episode_zip("push_button", 7);

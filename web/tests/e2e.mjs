@@ -257,6 +257,18 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     const semanticModel = await refusal({ name: 'selectModel', arg: 'push_button_clip' });
     assert.ok(semanticModel.includes('push_button, push_button_mobilenet_v2'), semanticModel);
 
+    // The authors' S checkpoint (a torch.save'd state dict from ../shared) dropped through the file
+    // picker, run as `s`: a model of its own, predicting on the keyframe shown.
+    await page.selectOption('#checkpoint-preset', 's');
+    await page.setInputFiles('#file-input', join(web, '..', '..', 'shared', 'reference', 'checkpoints', 's_state_dict.pth'));
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.model === 's_state_dict.pth', null, { timeout: 120000 });
+    const dropped = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.equal(dropped.points, 4096);
+    assert.equal(await page.locator('#model-select').inputValue(), 's_state_dict.pth');
+    figures.droppedCheckpoint = await page.locator('#model-select option:checked').textContent();
+    figures.droppedCheckpointNetworkMs = Math.round(dropped.timings.networkMs);
+    await page.evaluate(() => window.sgrv2.selectModel('push_button'));
+
     const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
     assert.deepEqual(outside, [], 'no request leaves the site');
     assert.deepEqual(errors.filter((e) => !e.includes('garbage.bin')), [], 'no other console errors');

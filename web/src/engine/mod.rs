@@ -18,7 +18,7 @@ mod sim;
 pub use backend::{init_backend, set_backend};
 pub use episodes::{load_episode_zip, predict_keyframe};
 pub use evaluate::{eval_closed_loop, eval_offline};
-pub use models::load_model;
+pub use models::{load_model, preset_config};
 pub use scans::{import_files, predict_scan};
 pub use sim::{sim_reset, sim_step};
 

@@ -1,10 +1,12 @@
 //! The models the page loaded (a model folder's `config.json` text and `model.safetensors` bytes,
-//! fetched by the page), built on the active backend when first used there.
+//! fetched by the page, or a dropped PyTorch checkpoint with a preset's config), built on the active
+//! backend when first used there.
 
 use super::{State, js_error, with_state};
 use crate::protocol::{Backend, ModelInfo};
 use burn::module::Module;
-use sgrv2::policy::Policy;
+use sgrv2::model::SgrV2Config;
+use sgrv2::policy::{Policy, PolicyConfig};
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 
@@ -24,6 +26,14 @@ pub fn load_model(name: String, config_json: &str, weights: Vec<u8>) -> Result<M
         unused_tensors: policy.load_report.as_ref().map_or(0, |r| r.unexpected.len()),
         name,
     })
+}
+
+/// The `config.json` text of the network preset `preset` with the authors' bounds and sampling.
+pub fn preset_config(preset: &str) -> Result<String, JsError> {
+    let network = SgrV2Config::by_name(preset).ok_or_else(|| {
+        JsError::new(&format!("preset {preset:?}: unknown; the presets are xl, l, b, s, tiny"))
+    })?;
+    serde_json::to_string(&PolicyConfig::new(network)).map_err(js_error)
 }
 
 /// A model with the backend it runs on.
