@@ -103,6 +103,14 @@ export class Episodes {
     });
   }
 
+  // Predicts what is shown again (the episode's current entry, or the scan) with the selected model
+  // on the active backend, and draws it if `token` is still the latest.
+  async redrawShown(token) {
+    if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
+    else if (this.scanShown) this.drawIfLatest(token, await this.page.engine.predictScan(this.page.api.model));
+    this.renderTimeline();
+  }
+
   // `task` and its model `model` become the selected ones, the model selector listing the task's.
   useTask(task, model = task) {
     const { api, tasks } = this.page;
@@ -135,7 +143,7 @@ export class Episodes {
   // Predicts what is shown (the episode's current entry, or the scan) with the selected task's model
   // `name` (the task's own or one of its variants).
   selectModel(name) {
-    const { api, engine, tasks } = this.page;
+    const { api, tasks } = this.page;
     return this.page.status.action(async () => {
       const token = this.supersede();
       try {
@@ -144,9 +152,7 @@ export class Episodes {
         $('model-select').value = api.model;
       }
       this.useTask(api.task, name);
-      if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
-      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
-      this.renderTimeline();
+      await this.redrawShown(token);
       return api.lastPrediction;
     });
   }
@@ -163,9 +169,7 @@ export class Episodes {
         $('backend-select').value = api.backend;
       }
       status.showBackend(info);
-      if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
-      else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
-      this.renderTimeline();
+      await this.redrawShown(token);
       return info;
     });
   }
@@ -197,9 +201,7 @@ export class Episodes {
       for (const file of all.filter(isCheckpoint)) await this.loadCheckpoint(file);
       const list = all.filter((f) => !isCheckpoint(f));
       if (list.length === 0) {
-        if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
-        else if (this.scanShown) this.drawIfLatest(token, await engine.predictScan(api.model));
-        this.renderTimeline();
+        await this.redrawShown(token);
         return api.lastPrediction;
       }
       const result = await engine.importFiles(list, manifest.bounds);

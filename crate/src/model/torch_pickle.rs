@@ -208,6 +208,11 @@ impl Machine<'_> {
         Ok(self.stack.split_off(mark))
     }
 
+    /// A memo index argument: 4 bytes for the `LONG_` opcodes, else 1.
+    fn memo_index(&mut self, long: bool) -> Result<usize, PickleError> {
+        Ok(if long { u32::from_le_bytes(self.le()?) as usize } else { self.le::<1>()?[0].into() })
+    }
+
     fn put(&mut self, index: usize) -> Result<(), PickleError> {
         if index > MAX_MEMO {
             return self.fail(format!("memo index {index} is out of range"));
@@ -462,24 +467,17 @@ impl Machine<'_> {
                     let items = self.pop_mark()?;
                     self.append(items)?;
                 }
-                b'q' => {
-                    let [i] = self.le::<1>()?;
-                    self.put(i.into())?;
-                }
-                b'r' => {
-                    let i = u32::from_le_bytes(self.le()?) as usize;
+                // BINPUT / LONG_BINPUT, BINGET / LONG_BINGET: a 1- or 4-byte memo index.
+                b'q' | b'r' => {
+                    let i = self.memo_index(op == b'r')?;
                     self.put(i)?;
                 }
                 0x94 => {
                     let i = self.memo.len();
                     self.put(i)?; // MEMOIZE
                 }
-                b'h' => {
-                    let [i] = self.le::<1>()?;
-                    self.get(i.into())?;
-                }
-                b'j' => {
-                    let i = u32::from_le_bytes(self.le()?) as usize;
+                b'h' | b'j' => {
+                    let i = self.memo_index(op == b'j')?;
                     self.get(i)?;
                 }
                 b'0' => {

@@ -186,7 +186,7 @@ pub(crate) fn load_safetensors(
     let result = model
         .load_from(&mut store)
         .map_err(|e| ModelError::Weights { file: file.into(), reason: e.to_string() })?;
-    load_report(&result, file, to_file_name, pytorch_layout)
+    load_report(&result, file, to_file_name)
 }
 
 /// A tensor's shape in PyTorch's layout from burn's: burn-store's PyTorch adapter transposes the
@@ -196,13 +196,12 @@ fn pytorch_layout(shape: &[usize]) -> Vec<usize> {
 }
 
 /// The report of a load whose `result` burn-store gave, or the error that names `file` and every
-/// tensor at fault: missing, or of the wrong shape. `name` turns our tensor paths into the file's
-/// names, `layout` our shapes into the file's.
-pub(crate) fn load_report(
+/// tensor at fault: missing, or of the wrong shape (in the file's layout). `name` turns our tensor
+/// paths into the file's names.
+fn load_report(
     result: &ApplyResult,
     file: &str,
     name: impl Fn(&str) -> String,
-    layout: impl Fn(&[usize]) -> Vec<usize>,
 ) -> Result<LoadReport, ModelError> {
     let mut problems = Vec::new();
     if !result.missing.is_empty() {
@@ -214,8 +213,8 @@ pub(crate) fn load_report(
             ApplyError::ShapeMismatch { path, expected, found } => format!(
                 "tensor `{}` has shape {:?}, the network needs {:?}",
                 name(path),
-                layout(found),
-                layout(expected)
+                pytorch_layout(found),
+                pytorch_layout(expected)
             ),
             other => other.to_string(),
         });

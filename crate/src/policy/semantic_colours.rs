@@ -16,9 +16,12 @@ pub fn principal_colours(features: &[f32], channels: usize, points: usize) -> Ve
     if channels == 0 || points < 2 || features.len() != channels * points {
         return Vec::new();
     }
-    let x = DMatrix::from_fn(points, channels, |p, c| f64::from(features[c * points + p]));
-    let mean = x.row_mean();
-    let centred = DMatrix::from_fn(points, channels, |p, c| x[(p, c)] - mean[c]);
+    let mut centred =
+        DMatrix::from_fn(points, channels, |p, c| f64::from(features[c * points + p]));
+    let mean = centred.row_mean();
+    for (c, mut column) in centred.column_iter_mut().enumerate() {
+        column.add_scalar_mut(-mean[c]);
+    }
     let covariance = centred.transpose() * &centred / (points - 1) as f64;
     let eigen = SymmetricEigen::new(covariance);
     let mut order: Vec<usize> = (0..channels).collect();
