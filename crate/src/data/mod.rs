@@ -1,9 +1,10 @@
-//! Episodes, observations and keyframe actions, keyframe discovery and the training samples a
+//! Episodes, observations, keyframe actions and dense control's delta actions, keyframe discovery and the training samples a
 //! demonstration implies, the fused point cloud of an observation and its down-sampling: the types
 //! every other room shares. Reading (and writing) RLBench episodes is [`rlbench`]; a user's own scans
 //! (zip, PLY, PCD, RGB-D with a camera JSON, the fit into the workspace) are [`scan`]. Every importer
 //! reads a [`FileMap`] of bytes, so the web page and the native tools share one code path.
 
+pub mod delta;
 pub mod episode;
 pub mod error;
 pub mod files;
@@ -14,6 +15,7 @@ pub mod samples;
 pub mod sampling;
 pub mod scan;
 
+pub use delta::{DeltaAction, dense_actions};
 pub use episode::{CameraView, DepthImage, Episode, KeyframeAction, Observation, RgbImage};
 pub use error::DataError;
 pub use files::FileMap;

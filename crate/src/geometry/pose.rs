@@ -89,6 +89,22 @@ impl Quaternion {
         let r = self.unit() * Vector3::from(v);
         [r.x, r.y, r.z]
     }
+
+    /// The inverse rotation.
+    pub fn inverse(&self) -> Self {
+        Self::from_unit(self.unit().inverse())
+    }
+
+    /// The rotation vector (axis times angle in radians, the angle in `[0, pi]`).
+    pub fn to_axis_angle(&self) -> [f64; 3] {
+        let v = self.unit().scaled_axis();
+        [v.x, v.y, v.z]
+    }
+
+    /// From a rotation vector (axis times angle in radians; zero is the identity).
+    pub fn from_axis_angle(v: [f64; 3]) -> Self {
+        Self::from_unit(UnitQuaternion::from_scaled_axis(Vector3::from(v)))
+    }
 }
 
 /// A rigid pose: position (metres) and orientation, as RLBench's `gripper_pose` (7 values).
@@ -140,6 +156,12 @@ impl Pose {
         }
     }
 
+    /// A point of this pose's frame in the parent frame: `R p + t`.
+    pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let r = self.rotation.rotate(p);
+        std::array::from_fn(|i| r[i] + self.position[i])
+    }
+
     /// The inverse transform.
     pub fn inverse(&self) -> Self {
         let [x, y, z, w] = self.rotation.normalized().0;
@@ -181,6 +203,19 @@ mod tests {
 
     fn same_rotation(a: Quaternion, b: Quaternion) -> bool {
         a.angle_to(&b) < 1e-9
+    }
+
+    #[test]
+    fn axis_angle_round_trips_and_matches_the_axis_rotations() {
+        for axis in 0..3 {
+            let mut v = [0.0; 3];
+            v[axis] = 0.7;
+            assert!(same_rotation(Quaternion::from_axis_angle(v), axis_rotation(axis, 0.7)));
+        }
+        let q = Quaternion::from_euler_xyz([0.3, -1.1, 2.5]);
+        assert!(same_rotation(Quaternion::from_axis_angle(q.to_axis_angle()), q));
+        assert!(same_rotation(q.compose(&q.inverse()), Quaternion::IDENTITY));
+        assert_eq!(Quaternion::IDENTITY.to_axis_angle(), [0.0; 3]);
     }
 
     #[test]

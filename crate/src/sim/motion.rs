@@ -1,7 +1,8 @@
 //! Keyframe execution, kinematically: the gripper moves to the keyframe pose along a straight line
 //! (position interpolated, rotation slerped) in small substeps; with collision checking on, touching an
 //! obstacle stops the motion (RLBench's planner would fail); with it off, the gripper passes, pushes
-//! pushable objects and presses buttons. Held objects and grasped handles follow the gripper. Then
+//! pushable objects and presses buttons; under dense control pushables and buttons give way and
+//! anything else stops the gripper. Held objects and grasped handles follow the gripper. Then
 //! the gripper opens or closes: closing grasps what sits between the fingers, opening drops what was
 //! held onto whatever is below it.
 
@@ -66,9 +67,29 @@ pub fn substeps(a: &Pose, b: &Pose) -> usize {
     ((d / STEP_METRES).ceil().max((angle / STEP_RADIANS).ceil()) as usize).max(1)
 }
 
-/// Moves the gripper to `pose` in one substep, applying the interactions; with `ignore_collisions`
-/// false, fails (leaving the scene as it was) when the gripper would touch an obstacle.
-pub fn advance(scene: &mut Scene, pose: Pose, ignore_collisions: bool) -> Result<(), Blocked> {
+/// How the gripper meets the objects on its way.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    /// Touching an obstacle stops the motion (a keyframe planned with collision checking).
+    Checked,
+    /// The gripper passes through, pushing pushables and pressing buttons (a keyframe planned with
+    /// collisions ignored).
+    Ignored,
+    /// Pushables and buttons give way as with [`Contact::Ignored`]; anything else stops the motion
+    /// (dense control, where no planner decides and the gripper meets the scene as it moves).
+    Yielding,
+}
+
+impl Contact {
+    /// Keyframe execution's mode for the action's collision flag.
+    pub fn planned(ignore_collisions: bool) -> Self {
+        if ignore_collisions { Self::Ignored } else { Self::Checked }
+    }
+}
+
+/// Moves the gripper to `pose` in one substep, applying the interactions; fails (leaving the scene
+/// as it was) when the gripper would touch an obstacle that `contact` does not let it pass.
+pub fn advance(scene: &mut Scene, pose: Pose, contact: Contact) -> Result<(), Blocked> {
     let previous = scene.gripper.pose;
     let mut moved = scene.gripper;
     moved.pose = pose;
@@ -76,11 +97,14 @@ pub fn advance(scene: &mut Scene, pose: Pose, ignore_collisions: bool) -> Result
         Some(Held::Link { link, .. }) => Some(link),
         _ => None,
     };
-    if !ignore_collisions {
+    if contact != Contact::Ignored {
         let hand = gripper_boxes(&moved);
         for i in 0..scene.objects.len() {
             let o = &scene.objects[i];
+            let gives_way = contact == Contact::Yielding
+                && matches!(o.kind, ObjectKind::Pushable | ObjectKind::Button);
             let exempt = o.kind == ObjectKind::Marker
+                || gives_way
                 || scene.held_object() == Some(i)
                 || (held_link.is_some() && o.link == held_link);
             if exempt {
@@ -102,7 +126,7 @@ pub fn advance(scene: &mut Scene, pose: Pose, ignore_collisions: bool) -> Result
         }
         None => {}
     }
-    if ignore_collisions {
+    if contact != Contact::Checked {
         push_and_press(scene, &previous);
     }
     Ok(())
@@ -142,7 +166,7 @@ fn twist_angle(q: &UnitQuaternion<f64>, axis: &Unit<Vector3<f64>>) -> f64 {
     twist.angle() * twist.axis().map_or(1.0, |a| a.dot(axis).signum())
 }
 
-/// With collisions ignored: pushables the gripper overlaps move with its horizontal displacement,
+/// With collisions ignored (or yielding): pushables the gripper overlaps move with its horizontal displacement,
 /// buttons whose cap holds the gripper tip go down as far as the tip moves down.
 fn push_and_press(scene: &mut Scene, previous: &Pose) {
     let hand = gripper_boxes(&scene.gripper);
@@ -190,7 +214,8 @@ pub fn move_to(
     let start = scene.gripper.pose;
     let total = substeps(&start, target);
     for k in 1..=total {
-        advance(scene, interpolate(&start, target, k as f64 / total as f64), ignore_collisions)?;
+        let pose = interpolate(&start, target, k as f64 / total as f64);
+        advance(scene, pose, Contact::planned(ignore_collisions))?;
         on_substep(scene, k, total);
     }
     Ok(())

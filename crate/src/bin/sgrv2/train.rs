@@ -77,6 +77,12 @@ pub struct Args {
     /// Points the network sees (default: the preset's).
     #[arg(long)]
     points: Option<usize>,
+    /// The encoder's stage-0 width (channels double at every stride; default: the preset's).
+    #[arg(long)]
+    width: Option<usize>,
+    /// Width of the segmentation head and the per-point heads (default: the preset's).
+    #[arg(long)]
+    head_channels: Option<usize>,
     /// With the semantic branch of this frozen 2-D encoder: `mobilenet_v2` (torchvision's
     /// ImageNet weights) or `clip` (the authors'; needs their weights in `--semantic-weights`).
     #[arg(long, value_name = "ENCODER")]
@@ -153,6 +159,8 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         warmup: None,
         checkpoint_every: Some(steps / 25),
         points: None,
+        width: None,
+        head_channels: None,
         semantic: None,
         semantic_layer: None,
         semantic_weights: None,
@@ -213,6 +221,8 @@ impl Args {
             ("warmup", self.warmup.map(|v| v.to_string())),
             ("checkpoint-every", self.checkpoint_every.map(|v| v.to_string())),
             ("points", self.points.map(|v| v.to_string())),
+            ("width", self.width.map(|v| v.to_string())),
+            ("head-channels", self.head_channels.map(|v| v.to_string())),
             ("dense-temperature", self.dense_temperature.map(|v| v.to_string())),
         ];
         let semantic = [
@@ -258,6 +268,12 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     let mut network = crate::options::preset("--preset", &args.preset)?;
     if let Some(points) = args.points {
         network.num_points = points;
+    }
+    if let Some(width) = args.width {
+        network.backbone.width = width;
+    }
+    if let Some(channels) = args.head_channels {
+        network.head_channels = channels;
     }
     match args.ablation {
         Ablation::NoDecoder => network.ablation.no_decoder = true,

@@ -1,0 +1,190 @@
+//! Dense control's closed loop: every step the policy gives a [`DeltaAction`] (a motion in the
+//! gripper's frame and the open state after it); the gripper moves by it in small substeps, meets the
+//! scene as it goes (pushables and buttons give way, anything else stops it: there is no planner to
+//! refuse the motion), then opens or closes. The episode ends at success or at the task's step limit.
+
+use super::env::{FrameSignals, StepResult, observation};
+use super::motion::{Blocked, Contact, actuate, advance, interpolate, substeps};
+use super::render::render_rig;
+use super::rig::rig;
+use super::scene::Scene;
+use super::tasks::{Palette, Task, reset};
+use crate::data::{DeltaAction, Observation};
+use crate::geometry::SceneBounds;
+
+/// The cameras a dense policy sees (the paper: a front and a wrist camera).
+pub const DENSE_CAMERAS: [&str; 2] = ["front", "wrist"];
+
+/// The longest motion of one step (metres); longer ones are shortened to it. The demonstrations move
+/// at most 2 cm a frame.
+pub const MAX_STEP_METRES: f64 = 0.03;
+
+/// The largest turn of one step (radians, 15 degrees); the demonstrations turn at most 10 a frame.
+pub const MAX_STEP_RADIANS: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
+/// Steps before an episode of `task` ends: twice its longest demonstration to success (seeds 0-49,
+/// one action per frame; 36, 41, 63, 73, 84, 44, 98 and 45 steps in `--list` order), rounded up to
+/// ten, so that a policy has room to correct itself but not to wander for ever.
+pub fn step_limit(task: &dyn Task) -> usize {
+    match task.name() {
+        "reach_target" => 80,
+        "push_button" => 90,
+        "pick_and_lift" => 130,
+        "slide_block_to_color_target" => 150,
+        "stack_blocks" => 170,
+        "open_drawer" => 90,
+        "put_item_in_drawer" => 200,
+        _ => 90,
+    }
+}
+
+/// One task episode under dense control.
+pub struct DenseEnv {
+    task: &'static dyn Task,
+    seed: u64,
+    palette: Palette,
+    scene: Scene,
+    steps: usize,
+    last: Option<StepResult>,
+}
+
+impl DenseEnv {
+    /// The task's episode for `seed`, its distractors coloured from `palette`.
+    pub fn new(task: &'static dyn Task, seed: u64, palette: Palette) -> Self {
+        Self { task, seed, palette, scene: reset(task, seed, palette), steps: 0, last: None }
+    }
+
+    /// Starts over with a new seed (the same palette).
+    pub fn reset(&mut self, seed: u64) {
+        *self = Self::new(self.task, seed, self.palette);
+    }
+
+    /// The task.
+    pub fn task(&self) -> &'static dyn Task {
+        self.task
+    }
+
+    /// The scene as it is now.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// What the front and wrist cameras and the robot's sensors see now.
+    pub fn observe(&self) -> Observation {
+        let label = format!("{} seed {} dense step {}", self.task.name(), self.seed, self.steps);
+        let signals = FrameSignals { joint_speed: 0.0, ignore_collisions: false };
+        let mut obs = observation(self.task, &self.scene, label, signals, false);
+        let cameras: Vec<_> = rig(&self.scene.gripper.pose)
+            .into_iter()
+            .filter(|c| DENSE_CAMERAS.contains(&c.name))
+            .collect();
+        obs.cameras = render_rig(&self.scene, &cameras);
+        obs
+    }
+
+    /// Executes one action (shortened to [`MAX_STEP_METRES`] and [`MAX_STEP_RADIANS`]). A motion that
+    /// meets an obstacle or leaves the workspace stops where it is, `blocked` says why, and the
+    /// episode goes on; the gripper opens or closes either way.
+    pub fn step(&mut self, action: &DeltaAction) -> StepResult {
+        if let Some(last) = self.last.as_ref().filter(|l| l.done) {
+            return last.clone();
+        }
+        self.steps += 1;
+        let action = action.clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);
+        let blocked = self.move_by(&action).err().map(|b| b.to_string());
+        actuate(&mut self.scene, action.gripper_open);
+        let success = self.task.success(&self.scene);
+        let result = StepResult {
+            success,
+            done: success || self.steps >= step_limit(self.task),
+            blocked,
+            steps: self.steps,
+        };
+        self.last = Some(result.clone());
+        result
+    }
+
+    fn move_by(&mut self, action: &DeltaAction) -> Result<(), Blocked> {
+        let start = self.scene.gripper.pose;
+        let target = action.apply(&start);
+        if !SceneBounds::RLBENCH.contains(target.position) {
+            return Err(Blocked::OutOfReach);
+        }
+        let total = substeps(&start, &target);
+        for k in 1..=total {
+            let pose = interpolate(&start, &target, k as f64 / total as f64);
+            advance(&mut self.scene, pose, Contact::Yielding)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::dense_actions;
+    use crate::sim::all_tasks;
+    use crate::sim::demo::record_demonstration;
+
+    #[test]
+    fn replaying_a_demonstration_s_actions_does_the_task_on_its_path_within_half_the_limit() {
+        for task in all_tasks() {
+            let mut longest = 0;
+            for seed in 0..50 {
+                let demo = record_demonstration(task, seed, false).unwrap();
+                let actions = dense_actions(&demo.episode);
+                let mut env = DenseEnv::new(task, seed, Palette::Training);
+                let mut last = None;
+                for (t, action) in actions.iter().enumerate() {
+                    let r = env.step(action);
+                    assert_eq!(r.blocked, None, "{} seed {seed} step {t}", task.name());
+                    if r.done {
+                        last = Some(r);
+                        break;
+                    }
+                    let want = demo.episode.frames[t + 1].gripper_pose;
+                    let got = env.scene().gripper.pose;
+                    for i in 0..3 {
+                        let off = (got.position[i] - want.position[i]).abs();
+                        assert!(off < 1e-9, "{} seed {seed} step {t}: {got:?}", task.name());
+                    }
+                    assert!(got.rotation.angle_to(&want.rotation) < 1e-6);
+                    last = Some(r);
+                }
+                let last = last.unwrap();
+                assert!(last.success, "{} seed {seed}: {last:?}", task.name());
+                longest = longest.max(last.steps);
+            }
+            assert!(2 * longest <= step_limit(task), "{}: longest {longest}", task.name());
+        }
+    }
+
+    #[test]
+    fn an_obstacle_stops_the_gripper_and_the_episode_goes_on() {
+        let task = crate::sim::task_by_name("pick_and_lift").unwrap();
+        let mut env = DenseEnv::new(task, 3, Palette::Training);
+        // The gripper points down, so +z in its frame is down in the world: drive it into the table.
+        let down =
+            DeltaAction { translation: [0.0, 0.0, 0.03], rotation: [0.0; 3], gripper_open: true };
+        let mut blocked = None;
+        for _ in 0..60 {
+            let r = env.step(&down);
+            assert!(!r.done, "{r:?}");
+            if r.blocked.is_some() {
+                blocked = r.blocked;
+                break;
+            }
+        }
+        let blocked = blocked.expect("the table stops the gripper");
+        assert!(blocked.contains("`table`") || blocked.contains("outside"), "{blocked}");
+        let z = env.scene().gripper.pose.position[2];
+        let r = env.step(&down);
+        assert_eq!(env.scene().gripper.pose.position[2], z, "{r:?}");
+        assert_eq!(r.steps, env.steps());
+    }
+}
