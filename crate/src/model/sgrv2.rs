@@ -37,6 +37,41 @@ pub struct PointNextSeg {
     pub head: SegHead,
 }
 
+impl PointNextSeg {
+    /// Encoder, decoder and segmentation head on the embedded point features, with the positions
+    /// the heads' per-point targets are relative to (the one global feature's zero with no
+    /// decoder).
+    ///
+    /// # Shapes
+    /// `features: [B, C_in, N]`, `semantic: [B, S, N]`, `input.xyz: [B, N, 3]` ->
+    /// (`[B, head, N]`, `[B, N, 3]`), or `N = 1` with no decoder.
+    pub fn forward(
+        &self,
+        features: Tensor<3>,
+        semantic: Option<Tensor<3>>,
+        input: &NetworkInput,
+        trace: &mut Trace,
+    ) -> (Tensor<3>, Tensor<3>) {
+        let stages = self.encoder.forward(features, semantic, &input.plan, trace);
+        let (decoded, xyz) = match &self.decoder {
+            Some(decoder) => {
+                let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]
+                trace.record("decoder_out".into(), &decoded);
+                (decoded, input.xyz.clone())
+            }
+            None => {
+                let last = stages[stages.len() - 1].clone(); // [B, C_last, N_last]
+                let global = last.max_dim(2); // [B, C_last, 1]
+                let b = global.dims()[0];
+                (global, Tensor::zeros([b, 1, 3], &input.xyz.device()))
+            }
+        };
+        let head = self.head.forward(decoded); // [B, 256, N]
+        trace.record("head_out".into(), &head);
+        (head, xyz)
+    }
+}
+
 /// The semantic projection: the frozen 2-D encoder's map, `Conv2d(2048 -> 4 x width, 1 x 1)` + ReLU
 /// (the authors' `downsample_layer_list.0`).
 #[derive(Module, Debug)]
@@ -187,23 +222,8 @@ impl SgrV2 {
         let proprio = proprio.expand([b, n, PROPRIO_CHANNELS]); // [B, N, 32]
         let features = Tensor::cat(vec![rgb, proprio], 2).swap_dims(1, 2); // [B, 96, N]
 
-        let network = &self.point_network;
         let semantic = self.semantic_features(input, trace);
-        let stages = network.encoder.forward(features, semantic.clone(), &input.plan, trace);
-        let (decoded, xyz) = match &network.decoder {
-            Some(decoder) => {
-                let decoded = decoder.forward(&stages, &input.plan, trace); // [B, C_0, N]
-                trace.record("decoder_out".into(), &decoded);
-                (decoded, input.xyz.clone())
-            }
-            None => {
-                let last = stages[stages.len() - 1].clone(); // [B, C_last, N_last]
-                let global = last.max_dim(2); // [B, C_last, 1]
-                (global, Tensor::zeros([b, 1, 3], &input.xyz.device()))
-            }
-        };
-        let head = network.head.forward(decoded); // [B, 256, N]
-        trace.record("head_out".into(), &head);
+        let (head, xyz) = self.point_network.forward(features, semantic.clone(), input, trace);
         SgrV2Output { semantic, ..self.heads.forward(head.swap_dims(1, 2), xyz, trace) }
     }
 

@@ -4,6 +4,7 @@
 //!
 //! - [`config`]: what a model folder's `config.json` holds (network, bounds, sampling).
 //! - [`preprocess`]: the one crop -> sample -> normalize, which training calls too.
+//! - [`dense_input`]: dense control's cloud (front and wrist cameras, the end-effector frame).
 //! - [`prediction`]: the prediction, its stage timings, and why one fails.
 //! - [`predict`]: the [`Policy`] and its one prediction core, read back synchronously or not.
 //! - [`imagenet`]: a camera image -> a 2-D encoder's input, torchvision's ImageNet way (resizing as
@@ -19,6 +20,7 @@
 
 pub mod clip_input;
 pub mod config;
+pub mod dense_input;
 pub mod folder;
 pub mod imagenet;
 pub mod predict;

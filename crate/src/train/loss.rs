@@ -50,7 +50,7 @@ pub struct Loss {
 }
 
 /// `-log(max(p, 1e-7))`.
-fn nll(p: Tensor<2>) -> Tensor<2> {
+pub(super) fn nll(p: Tensor<2>) -> Tensor<2> {
     p.clamp_min(EPSILON).log().neg()
 }
 
@@ -58,7 +58,7 @@ fn nll(p: Tensor<2>) -> Tensor<2> {
 ///
 /// # Shapes
 /// `probs: [B, C]`, `target: [B]` -> `[1]`.
-fn aggregated_ce(probs: Tensor<2>, target: Tensor<1, Int>) -> Tensor<1> {
+pub(super) fn aggregated_ce(probs: Tensor<2>, target: Tensor<1, Int>) -> Tensor<1> {
     let [b] = target.dims();
     nll(probs.gather(1, target.reshape([b, 1]))).mean()
 }
@@ -67,7 +67,7 @@ fn aggregated_ce(probs: Tensor<2>, target: Tensor<1, Int>) -> Tensor<1> {
 ///
 /// # Shapes
 /// `probs: [B, N, C]`, `target: [B]` -> `[B, N]`.
-fn point_nll(probs: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
+pub(super) fn point_nll(probs: Tensor<3>, target: Tensor<1, Int>) -> Tensor<2> {
     let [b, n, _] = probs.dims();
     let index = target.reshape([b, 1, 1]).expand([b, n, 1]);
     nll(probs.gather(2, index).reshape([b, n]))

@@ -1,10 +1,11 @@
 //! Training (native only): the authors' recipe — losses with dense supervision, AdamW with warm-up and
 //! a cosine schedule, SE(3) augmentation about the keyframe, colour drop, demo augmentation, FPS
-//! resampling — with logs, checkpoints, resumption and loss-curve pictures.
+//! resampling — and dense control's loss, with logs, checkpoints, resumption and loss-curve pictures.
 
 pub mod augment;
 pub mod config;
 pub mod dataset;
+pub mod dense_loss;
 pub mod error;
 pub mod loss;
 pub mod plot;

@@ -1,0 +1,137 @@
+//! SGRv2 for dense control (paper, section 3 and appendix A): the keyframe network's RGB embedding
+//! and PointNeXt encoder-decoder with its segmentation head, on a cloud in the end-effector frame,
+//! without proprioception (the paper: "in dense control, proprioceptive data is not utilized"), and
+//! the dense heads ([`super::dense_heads`]).
+
+use super::activation::Activation;
+use super::config::SgrV2Config;
+use super::decoder::Decoder;
+use super::dense::DenseBlock;
+use super::dense_heads::{DenseHeads, DenseOutput};
+use super::encoder::Encoder;
+use super::error::ModelError;
+use super::input::NetworkInput;
+use super::seg_head::SegHead;
+use super::sgrv2::{PointNextSeg, RGB_CHANNELS};
+use super::trace::Trace;
+use burn::prelude::*;
+
+/// The dense-control network.
+#[derive(Module, Debug)]
+pub struct SgrV2Dense {
+    /// `Linear(3 -> 64)` on RGB, the only per-point input feature.
+    pub rgb_preprocess: DenseBlock,
+    /// Encoder, decoder and segmentation head.
+    pub point_network: PointNextSeg,
+    /// The dense heads.
+    pub heads: DenseHeads,
+    /// The configuration this network was built from.
+    #[module(skip)]
+    pub config: SgrV2Config,
+}
+
+impl SgrV2Config {
+    /// Builds the dense-control network with fresh parameters on `device`. The semantic branch is
+    /// not part of it yet.
+    pub fn init_dense(&self, device: &Device) -> Result<SgrV2Dense, ModelError> {
+        if self.semantic_channels.is_some() {
+            return Err(ModelError::Config {
+                field: "semantic_channels".into(),
+                value: format!("{:?}", self.semantic_channels),
+                reason: "dense control has no semantic branch yet".into(),
+            });
+        }
+        self.validate()?;
+        let backbone = &self.backbone;
+        let channels = backbone.stage_channels();
+        let no_decoder = self.ablation.no_decoder;
+        let head_input = if no_decoder { channels[channels.len() - 1] } else { channels[0] };
+        Ok(SgrV2Dense {
+            rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, Activation::Identity, device),
+            point_network: PointNextSeg {
+                encoder: Encoder::new(backbone, RGB_CHANNELS, None, device),
+                decoder: (!no_decoder).then(|| Decoder::new(backbone, device)),
+                head: SegHead::new(head_input, self.head_channels, device),
+            },
+            // NOTE: as in keyframe control, the one prediction of the no-decoder ablation has no
+            // point to be relative to, so its target is absolute.
+            heads: DenseHeads::new(
+                self.head_channels,
+                self.ablation.absolute_position || no_decoder,
+                self.ablation.uniform_weights,
+                device,
+            ),
+            config: self.clone(),
+        })
+    }
+}
+
+impl SgrV2Dense {
+    /// The forward pass (`input.proprio` is not read).
+    ///
+    /// # Shapes
+    /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]` ->
+    /// [`DenseOutput`] with `N` points (1 with no decoder).
+    pub fn forward(&self, input: &NetworkInput) -> DenseOutput {
+        let features = self.rgb_preprocess.forward(input.rgb.clone()).swap_dims(1, 2); // [B, 64, N]
+        let (head, xyz) = self.point_network.forward(features, None, input, &mut Trace::off());
+        self.heads.forward(head.swap_dims(1, 2), xyz)
+    }
+
+    /// Trainable parameters (BatchNorm's running statistics not counted).
+    pub fn trainable_params(&self) -> usize {
+        super::params::trainable_params(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn values(t: Tensor<3>) -> Vec<f32> {
+        t.into_data().try_to_vec::<f32>().unwrap()
+    }
+
+    #[test]
+    fn a_shifted_cloud_shifts_every_target_and_turns_the_direction_towards_it() {
+        let device = Device::flex();
+        device.seed(5);
+        let mut config = SgrV2Config::tiny();
+        config.num_points = 256;
+        let network = config.init_dense(&device).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let n = config.num_points;
+        let xyz: Vec<f32> = (0..3 * n).map(|_| rng.random_range(-0.6..0.6)).collect();
+        let rgb: Vec<f32> = (0..3 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let run = |xyz: &[f32]| {
+            let input =
+                NetworkInput::from_arrays(&config, 1, xyz, &rgb, &[0.0; 4], None, &device).unwrap();
+            network.forward(&input)
+        };
+        let shift = [0.1f32, -0.05, 0.2];
+        let moved: Vec<f32> = xyz.iter().enumerate().map(|(i, c)| c + shift[i % 3]).collect();
+        let (a, b) = (run(&xyz), run(&moved));
+        let (wa, wb) = (
+            values(a.weights_direction.clone().unsqueeze()),
+            values(b.weights_direction.unsqueeze()),
+        );
+        assert!(wa.iter().zip(&wb).all(|(x, y)| (x - y).abs() < 1e-5), "the weights moved");
+        let (ta, tb) = (values(a.point_targets), values(b.point_targets));
+        for (i, (x, y)) in ta.iter().zip(&tb).enumerate() {
+            assert!((y - x - shift[i % 3]).abs() < 1e-4, "target {i}: {x} -> {y}");
+        }
+        // The aggregated direction is the weighted mean of the shifted targets' directions.
+        let mut expected = [0.0f32; 3];
+        for (p, w) in ta.chunks(3).zip(&wa) {
+            let t: Vec<f32> = p.iter().zip(shift).map(|(c, s)| c + s).collect();
+            let length = t.iter().map(|c| c * c).sum::<f32>().sqrt();
+            for k in 0..3 {
+                expected[k] += w * t[k] / length;
+            }
+        }
+        let (da, db) = (values(a.direction.unsqueeze()), values(b.direction.unsqueeze()));
+        assert!((0..3).all(|k| (db[k] - expected[k]).abs() < 1e-4), "{db:?} vs {expected:?}");
+        assert!((0..3).any(|k| (db[k] - da[k]).abs() > 1e-3), "the direction did not turn");
+    }
+}

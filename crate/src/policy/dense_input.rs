@@ -1,0 +1,83 @@
+//! Dense control's input (paper, appendix A.1): the front and wrist cameras' points, cropped to the
+//! workspace in the world frame, down-sampled to 1,200 by farthest point sampling, and brought into
+//! the end-effector frame, the gripper at the origin, where every point's target `p_i + Δp_i` is a
+//! position relative to the gripper.
+
+use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
+use crate::data::{DataError, Observation, PointSampling};
+use crate::geometry::{Pose, SceneBounds};
+
+/// Points a dense policy sees (the paper's 1,200).
+pub const DENSE_POINTS: usize = 1200;
+
+/// Normalized units per metre in the end-effector frame.
+// NOTE: the paper does not say how the end-effector frame is scaled; the keyframe cloud's scale (the
+// 1 m workspace to [-1, 1], 2 units a metre) keeps the ball-query radius of 0.1 at 5 cm.
+pub const UNITS_PER_METRE: f64 = 2.0;
+
+/// A world point (metres) in the end-effector frame of `gripper`, normalized units.
+pub fn to_end_effector(gripper: &Pose, p: [f64; 3]) -> [f64; 3] {
+    gripper.inverse().apply(p).map(|c| c * UNITS_PER_METRE)
+}
+
+/// A point of the end-effector frame of `gripper` (normalized units) back in the world (metres).
+pub fn from_end_effector(gripper: &Pose, q: [f64; 3]) -> [f64; 3] {
+    gripper.apply(q.map(|c| c / UNITS_PER_METRE))
+}
+
+/// The network's points of `obs` under dense control: the cameras named in `cameras` (the
+/// others ignored), cropped to `bounds`, sampled, in the end-effector frame of the observation's
+/// gripper pose (`cloud` stays in world metres for the viewer).
+///
+/// # Shapes
+/// `-> xyz, rgb: [sampling.points * 3]`.
+pub fn dense_points(
+    obs: &Observation,
+    cameras: &[&str],
+    bounds: &SceneBounds,
+    sampling: &PointSampling,
+) -> Result<NetworkPoints, DataError> {
+    let mut seen = obs.clone();
+    seen.cameras.retain(|c| cameras.contains(&c.name.as_str()));
+    if seen.cameras.is_empty() {
+        let names: Vec<&str> = obs.cameras.iter().map(|c| c.name.as_str()).collect();
+        return Err(DataError::Field {
+            file: obs.label.clone(),
+            field: "cameras".into(),
+            reason: format!("has {names:?}, none of {cameras:?} that dense control reads"),
+        });
+    }
+    let mut points =
+        preprocess(PointSource::Observation(&seen), bounds, sampling, Perturb::default())?;
+    let gripper = obs.gripper_pose;
+    points.xyz = points
+        .cloud
+        .xyz
+        .iter()
+        .flat_map(|p| to_end_effector(&gripper, p.map(f64::from)).map(|c| c as f32))
+        .collect();
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Quaternion;
+
+    #[test]
+    fn the_end_effector_frame_round_trips_and_puts_the_gripper_at_the_origin() {
+        let gripper = Pose {
+            position: [0.25, -0.1, 0.9],
+            rotation: Quaternion::from_euler_xyz([3.0, 0.2, -0.7]),
+        };
+        assert!(to_end_effector(&gripper, gripper.position).iter().all(|c| c.abs() < 1e-12));
+        let p = [0.4, 0.05, 0.78];
+        let back = from_end_effector(&gripper, to_end_effector(&gripper, p));
+        assert!((0..3).all(|i| (back[i] - p[i]).abs() < 1e-12), "{back:?}");
+        // Distances scale by the units, whatever the gripper's turn.
+        let q = to_end_effector(&gripper, p);
+        let d: f64 = (0..3).map(|i| (p[i] - gripper.position[i]).powi(2)).sum::<f64>().sqrt();
+        let e: f64 = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        assert!((e - d * UNITS_PER_METRE).abs() < 1e-12);
+    }
+}
