@@ -244,6 +244,21 @@ pub fn save_weights(model: &SgrV2) -> Result<Vec<u8>, ModelError> {
     safetensors::serialize(tensors, None).map_err(error)
 }
 
+/// A dense-control network's weights as safetensors bytes, under our own tensor names (the authors
+/// released no dense network to match).
+pub fn save_dense_weights(model: &super::SgrV2Dense) -> Result<Vec<u8>, ModelError> {
+    save_safetensors(model, &[])
+}
+
+/// Loads [`save_dense_weights`]'s bytes into `model`; errors name `file` and the tensors at fault.
+pub fn load_dense_weights(
+    model: &mut super::SgrV2Dense,
+    bytes: Vec<u8>,
+    file: &str,
+) -> Result<LoadReport, ModelError> {
+    load_safetensors(model, bytes, file, &[], str::to_string)
+}
+
 /// `module`'s tensors as safetensors bytes, in PyTorch's layout, named by `ours_to_file` (regex
 /// renames applied in order), in a canonical order.
 pub(crate) fn save_safetensors(

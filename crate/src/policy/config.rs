@@ -6,9 +6,24 @@ use crate::geometry::SceneBounds;
 use crate::model::{ModelError, SgrV2Config};
 use serde::{Deserialize, Serialize};
 
+/// Which of the paper's two control modes a policy is for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Control {
+    /// The next keyframe, executed by a planner (RLBench's mode; model folders written before
+    /// dense control read as this).
+    #[default]
+    Keyframe,
+    /// One delta action per step, in the end-effector frame (ManiSkill2's and MimicGen's mode).
+    Dense,
+}
+
 /// What a model folder's `config.json` holds: the network and the preprocessing it was trained with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PolicyConfig {
+    /// The control mode.
+    #[serde(default)]
+    pub control: Control,
     /// The network.
     pub network: SgrV2Config,
     /// The workspace the points are cropped to and normalized by.
@@ -64,6 +79,25 @@ impl PolicyConfig {
         // The authors keep 4800 by FPS for 4096 points; other sizes keep the same ratio.
         let points = network.num_points;
         let sampling = PointSampling { points, fps_points: points * 4800 / 4096, seed: Some(0) };
-        Self { network, bounds: SceneBounds::RLBENCH, sampling }
+        Self { control: Control::Keyframe, network, bounds: SceneBounds::RLBENCH, sampling }
+    }
+
+    /// A dense-control policy of `network` (its points set to the paper's 1,200), with the
+    /// authors' bounds and the keyframe policy's sampling ratio.
+    pub fn dense(mut network: SgrV2Config) -> Self {
+        network.num_points = super::dense_input::DENSE_POINTS;
+        Self { control: Control::Dense, ..Self::new(network) }
+    }
+
+    /// Refuses a configuration of the other control mode than `expected`, naming the field.
+    pub fn require_control(&self, expected: Control) -> Result<(), ModelError> {
+        if self.control == expected {
+            return Ok(());
+        }
+        Err(ModelError::Config {
+            field: "control".into(),
+            value: format!("{:?}", self.control).to_lowercase(),
+            reason: format!("this needs a {} policy", format!("{expected:?}").to_lowercase()),
+        })
     }
 }

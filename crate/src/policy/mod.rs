@@ -30,7 +30,7 @@ pub mod resample;
 pub mod semantic_colours;
 pub mod semantic_input;
 
-pub use config::PolicyConfig;
+pub use config::{Control, PolicyConfig};
 #[cfg(not(target_arch = "wasm32"))]
 pub use folder::PolicySource;
 pub use predict::{Policy, read_sync};

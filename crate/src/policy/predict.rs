@@ -3,7 +3,7 @@
 //! wasm; the `_async` variants read results back without blocking, as WebGPU requires, and the
 //! synchronous ones drive the same future to completion (the CPU backend, or native wgpu).
 
-use super::config::PolicyConfig;
+use super::config::{Control, PolicyConfig};
 use super::prediction::{PolicyError, Prediction, StageTimings};
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
 use super::semantic_colours::principal_colours;
@@ -103,6 +103,7 @@ impl Policy {
     /// A policy with fresh (untrained) weights.
     pub fn new(config: PolicyConfig, device: &Device) -> Result<Self, ModelError> {
         config.validate()?;
+        config.require_control(Control::Keyframe)?;
         Ok(Self {
             model: config.network.init(device),
             config,
@@ -118,6 +119,7 @@ impl Policy {
         device: &Device,
     ) -> Result<Self, ModelError> {
         config.validate()?;
+        config.require_control(Control::Keyframe)?;
         Ok(Self { model, config, load_report: None, device: device.clone() })
     }
 

@@ -70,6 +70,22 @@ impl TrainConfig {
         }
     }
 
+    /// The paper's dense-control recipe for `policy` (its table of hyper-parameters): 100,000 steps
+    /// of batch 16, lr 0.0003, weight decay 1e-6, no warm-up, a cosine schedule, dense supervision,
+    /// no colour drop, no SE(3) perturbation and no demo augmentation (every frame is a sample);
+    /// a checkpoint every 4,000 steps, so that the last 5 span the last fifth as in keyframe control.
+    pub fn dense_paper(policy: PolicyConfig) -> Self {
+        Self {
+            steps: 100_000,
+            lr: 0.0003,
+            warmup: 0,
+            checkpoint_every: 4000,
+            demo_augmentation: false,
+            augmentation: Augmentation::none(),
+            ..Self::authors(policy)
+        }
+    }
+
     /// Refuses settings that cannot train, naming the field and value.
     pub fn validate(&self) -> Result<(), TrainError> {
         let bad = |field, value: String, reason| Err(TrainError::Config { field, value, reason });

@@ -5,7 +5,9 @@
 pub mod augment;
 pub mod config;
 pub mod dataset;
+pub mod dense_dataset;
 pub mod dense_loss;
+pub mod dense_trainer;
 pub mod error;
 pub mod loss;
 pub mod plot;
@@ -16,6 +18,8 @@ pub mod trainer;
 pub use augment::Augmentation;
 pub use config::TrainConfig;
 pub use dataset::TrainingSet;
+pub use dense_dataset::DenseTrainingSet;
+pub use dense_trainer::{DenseStepLog, DenseTrainedRun, train_dense};
 pub use error::TrainError;
 pub use run_folder::{StepLog, checkpoints, last_checkpoints, read_log, wall_seconds};
 pub use trainer::{TrainedRun, train, train_on};

@@ -4,9 +4,8 @@
 
 use super::config::TrainConfig;
 use super::error::{TrainError, io};
-use crate::model::SgrV2;
-use crate::model::weights::save_weights_file;
 use burn::module::Module;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -110,13 +109,17 @@ pub fn last_checkpoints(run: &Path, n: usize) -> Result<Vec<PathBuf>, TrainError
         .collect())
 }
 
-pub(crate) fn save_checkpoint(
+/// Writes checkpoint `step` of a run: the model's and the optimizer's records, the data RNG's
+/// position, and a policy folder (`config.json` of `config.policy`, `weights` as
+/// `model.safetensors`, which also carries BatchNorm's running statistics for a resume).
+pub(crate) fn save_checkpoint<M: Module>(
     run: &Path,
     step: usize,
-    model: &SgrV2,
+    model: &M,
     optim: &burn::optim::ModuleOptimizer,
     rng: &ChaCha8Rng,
     config: &TrainConfig,
+    weights: Vec<u8>,
 ) -> Result<(), TrainError> {
     // Written under a temporary name and renamed when complete, so a run killed mid-save leaves no
     // half checkpoint for --resume or eval --run to trip on.
@@ -131,10 +134,31 @@ pub(crate) fn save_checkpoint(
     let json = serde_json::to_string_pretty(&state).map_err(|e| io(&dir, e))?;
     std::fs::write(dir.join("state.json"), json).map_err(|e| io(&dir.join("state.json"), e))?;
     // The policy folder of this checkpoint, for evaluation.
-    let inference = model.valid();
     let policy = serde_json::to_string_pretty(&config.policy).map_err(|e| io(&dir, e))?;
     std::fs::write(dir.join("config.json"), policy).map_err(|e| io(&dir.join("config.json"), e))?;
-    save_weights_file(&inference, &dir.join("model.safetensors"))?;
+    let path = dir.join("model.safetensors");
+    std::fs::write(&path, weights).map_err(|e| io(&path, e))?;
     let _ = std::fs::remove_dir_all(&done);
     std::fs::rename(&dir, &done).map_err(|e| io(&done, e))
+}
+
+/// A resumed run's start: the checkpoint's step, its data RNG, and the log lines before it.
+pub(crate) fn resume_state<L: serde::de::DeserializeOwned>(
+    run: &Path,
+    step: usize,
+    line_step: impl Fn(&L) -> usize,
+) -> Result<(ChaCha8Rng, Vec<L>), TrainError> {
+    let dir = checkpoint_dir(run, step);
+    let text = std::fs::read_to_string(dir.join("state.json")).map_err(|e| io(&dir, e))?;
+    let state: CheckpointState = serde_json::from_str(&text).map_err(|e| io(&dir, e))?;
+    let mut rng = ChaCha8Rng::from_seed(state.rng_seed);
+    rng.set_word_pos(state.rng_word_pos);
+    let path = run.join("log.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let log = text
+        .lines()
+        .filter_map(|l| serde_json::from_str::<L>(l).ok())
+        .filter(|l| line_step(l) < state.step)
+        .collect();
+    Ok((rng, log))
 }

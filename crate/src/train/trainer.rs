@@ -9,13 +9,12 @@ use super::dataset::{Example, TrainingSet};
 use super::error::{TrainError, io};
 use super::loss::{Targets, loss};
 use super::run_folder::{
-    CheckpointState, StepLog, check_same_settings, checkpoint_dir, checkpoints, read_log,
-    save_checkpoint,
+    StepLog, check_same_settings, checkpoint_dir, checkpoints, resume_state, save_checkpoint,
 };
 use super::semantic_cache::SemanticCache;
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
-use crate::model::weights::load_weights_file;
+use crate::model::weights::{load_weights_file, save_weights};
 use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource};
 use crate::policy::{Policy, PolicyConfig};
 use burn::module::Module;
@@ -40,7 +39,7 @@ pub struct TrainedRun {
     pub start: usize,
 }
 
-fn scalar(t: Tensor<1>) -> f64 {
+pub(super) fn scalar(t: Tensor<1>) -> f64 {
     t.into_data().try_into_vec_as::<f64>().ok().and_then(|v| v.first().copied()).unwrap_or(f64::NAN)
 }
 
@@ -175,13 +174,8 @@ pub fn train_on(
         // from the checkpoint's weights file, so a resumed run equals an uninterrupted one.
         load_weights_file(&mut model, &dir.join("model.safetensors"))?;
         optim = optim.load(dir.join("optimizer.bpk")).map_err(|e| io(&dir, e))?;
-        let text = std::fs::read_to_string(dir.join("state.json")).map_err(|e| io(&dir, e))?;
-        let state: CheckpointState = serde_json::from_str(&text).map_err(|e| io(&dir, e))?;
-        rng = ChaCha8Rng::from_seed(state.rng_seed);
-        rng.set_word_pos(state.rng_word_pos);
-        start = state.step;
-        log = read_log(run).unwrap_or_default();
-        log.retain(|l| l.step < start);
+        let (resumed_rng, resumed_log) = resume_state(run, step, |l: &StepLog| l.step)?;
+        (rng, log, start) = (resumed_rng, resumed_log, step);
     }
     let mut log_file = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
     for line in &log {
@@ -241,7 +235,8 @@ pub fn train_on(
             on_step(&line);
             log.push(line);
             if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
-                save_checkpoint(run, step + 1, &model, &optim, &batch.rng, config)?;
+                let weights = save_weights(&model.valid())?;
+                save_checkpoint(run, step + 1, &model, &optim, &batch.rng, config, weights)?;
             }
         }
         Ok(model)

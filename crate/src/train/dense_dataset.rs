@@ -1,0 +1,76 @@
+//! Dense control's training examples: every frame of a demonstration but the last, its front and
+//! wrist cameras' cloud in the end-effector frame ([`crate::policy::dense_input`]), paired with the
+//! motion to the next frame ([`crate::data::dense_actions`]). No SE(3) perturbation and no colour
+//! drop (the paper's dense settings); the random subset of the down-sampling differs per draw.
+
+use super::dense_loss::DenseTarget;
+use crate::data::{DataError, Episode, PointSampling, dense_actions};
+use crate::geometry::SceneBounds;
+use crate::policy::dense_input::dense_points;
+use crate::sim::dense_env::{DENSE_CAMERAS, MAX_STEP_METRES, MAX_STEP_RADIANS};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+/// One example: the network's input arrays and the target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenseExample {
+    /// `[N, 3]` positions in the end-effector frame, normalized.
+    pub xyz: Vec<f32>,
+    /// `[N, 3]` colours in `[-1, 1]`.
+    pub rgb: Vec<f32>,
+    /// The target.
+    pub target: DenseTarget,
+}
+
+/// The demonstrations and their (episode, frame, target) samples.
+pub struct DenseTrainingSet {
+    episodes: Vec<Episode>,
+    samples: Vec<(usize, usize, DenseTarget)>,
+    /// The workspace the cloud is cropped to.
+    pub bounds: SceneBounds,
+}
+
+impl DenseTrainingSet {
+    /// Every frame pair of `episodes`.
+    pub fn new(episodes: Vec<Episode>, bounds: SceneBounds) -> Self {
+        let samples = episodes
+            .iter()
+            .enumerate()
+            .flat_map(|(e, episode)| {
+                dense_actions(episode).into_iter().enumerate().map(move |(f, action)| {
+                    (e, f, DenseTarget::new(&action, MAX_STEP_METRES, MAX_STEP_RADIANS))
+                })
+            })
+            .collect();
+        Self { episodes, samples, bounds }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there is no sample.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The episodes.
+    pub fn episodes(&self) -> &[Episode] {
+        &self.episodes
+    }
+
+    /// Builds sample `i` with `sampling` (its seed is ignored: `rng` draws one).
+    pub fn example(
+        &self,
+        i: usize,
+        sampling: &PointSampling,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<DenseExample, DataError> {
+        let (e, f, target) = self.samples[i];
+        let obs = &self.episodes[e].frames[f];
+        let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
+        let points = dense_points(obs, &DENSE_CAMERAS, &self.bounds, &seeded)?;
+        Ok(DenseExample { xyz: points.xyz, rgb: points.rgb, target })
+    }
+}

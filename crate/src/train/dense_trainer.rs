@@ -1,0 +1,284 @@
+//! Dense control's training loop: batches of [`DenseTrainingSet`] examples, [`dense_loss`], AdamW
+//! on the schedule of the [`TrainConfig`] (the paper's: lr 0.0003, no warm-up, cosine), the next
+//! batch built on a second thread from the same random stream, checkpoints and `--resume` in the
+//! run folder's layout ([`super::run_folder`]), one [`DenseStepLog`] a step in `log.jsonl`.
+
+use super::config::TrainConfig;
+use super::dense_dataset::{DenseExample, DenseTrainingSet};
+use super::dense_loss::{DenseTarget, DenseTargets, dense_loss};
+use super::error::{TrainError, io};
+use super::run_folder::{
+    check_same_settings, checkpoint_dir, checkpoints, resume_state, save_checkpoint,
+};
+use super::trainer::scalar;
+use crate::data::PointSampling;
+use crate::model::plan::CloudPlan;
+use crate::model::weights::{load_dense_weights, save_dense_weights};
+use crate::model::{BatchArrays, NetworkInput, SgrV2Dense};
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::prelude::*;
+use burn::store::ModuleRecord;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+use web_time::Instant;
+
+/// One line of a dense run's log: the terms before the paper's betas.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DenseStepLog {
+    /// The step (from 0).
+    pub step: usize,
+    /// Learning rate used.
+    pub lr: f64,
+    /// `10 * (direction + magnitude) + rotation + open + 0.3 * smoothness`.
+    pub total: f64,
+    /// Direction MSE (aggregated + points).
+    pub direction: f64,
+    /// Magnitude MSE.
+    pub magnitude: f64,
+    /// Rotation MSE.
+    pub rotation: f64,
+    /// Open-state cross-entropy.
+    pub open: f64,
+    /// Smoothness of the points' targets.
+    pub smoothness: f64,
+    /// Seconds since the run (or its resumption) started.
+    pub seconds: f64,
+}
+
+/// A finished dense run.
+pub struct DenseTrainedRun {
+    /// The trained network (inference mode).
+    pub model: SgrV2Dense,
+    /// Every step's losses.
+    pub log: Vec<DenseStepLog>,
+    /// Seconds of training in this process.
+    pub seconds: f64,
+    /// The step this process started from.
+    pub start: usize,
+}
+
+struct Batch {
+    examples: Vec<DenseExample>,
+    xyz: Vec<f32>,
+    plans: Vec<CloudPlan>,
+    rng: ChaCha8Rng,
+}
+
+fn draw_batch(
+    config: &TrainConfig,
+    set: &DenseTrainingSet,
+    sampling: &PointSampling,
+    rng: &mut ChaCha8Rng,
+) -> Result<Batch, TrainError> {
+    let examples = (0..config.batch)
+        .map(|_| {
+            let i = rng.random_range(0..set.len());
+            set.example(i, sampling, rng)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
+    let plans = NetworkInput::plans(&config.policy.network, examples.len(), &xyz)?;
+    Ok(Batch { examples, xyz, plans, rng: rng.clone() })
+}
+
+fn batch_tensors(
+    batch: &Batch,
+    config: &TrainConfig,
+    device: &Device,
+) -> Result<(NetworkInput, DenseTargets), TrainError> {
+    let b = batch.examples.len();
+    let rgb: Vec<f32> = batch.examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
+    // The dense network reads no proprioception; the input's slot is filled with zeros.
+    let proprio = vec![0.0; 4 * b];
+    let arrays =
+        BatchArrays { batch: b, xyz: &batch.xyz, rgb: &rgb, proprio: &proprio, semantic: None };
+    let input = NetworkInput::with_plans(&config.policy.network, &arrays, &batch.plans, device)?;
+    let targets: Vec<DenseTarget> = batch.examples.iter().map(|e| e.target).collect();
+    Ok((input, DenseTargets::new(&targets, device)))
+}
+
+/// Trains a dense-control network on `set` into the run folder `run` (resuming from its last
+/// checkpoint with `resume`); `on_step` sees every step's log line. Runs on flex.
+pub fn train_dense(
+    config: &TrainConfig,
+    set: &DenseTrainingSet,
+    run: &Path,
+    resume: bool,
+    mut on_step: impl FnMut(&DenseStepLog),
+) -> Result<DenseTrainedRun, TrainError> {
+    if set.is_empty() {
+        return Err(TrainError::NoSamples);
+    }
+    config.validate()?;
+    config.policy.validate()?;
+    std::fs::create_dir_all(run).map_err(|e| io(run, e))?;
+    let config_path = run.join("train_config.json");
+    let config_json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
+    if resume && let Ok(text) = std::fs::read_to_string(&config_path) {
+        check_same_settings(&text, &config_json, &config_path)?;
+    }
+    std::fs::write(&config_path, config_json).map_err(|e| io(&config_path, e))?;
+    let backend = Device::flex();
+    let device = backend.clone().autodiff();
+    device.seed(config.seed);
+    let mut model = config.policy.network.init_dense(&device)?;
+    let mut optim =
+        AdamWConfig::new().with_weight_decay(config.weight_decay as f32).with_epsilon(1e-8).init();
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+    let (mut start, mut log) = (0, Vec::new());
+    if resume && let Some(&step) = checkpoints(run).last() {
+        let dir = checkpoint_dir(run, step);
+        let record = ModuleRecord::load(dir.join("model.bpk")).map_err(|e| io(&dir, e))?;
+        model = model.try_load_record(record).map_err(|e| io(&dir, e))?;
+        // NOTE: as in keyframe training, BatchNorm's running statistics come from the weights file.
+        let weights = dir.join("model.safetensors");
+        let bytes = std::fs::read(&weights).map_err(|e| io(&weights, e))?;
+        load_dense_weights(&mut model, bytes, &weights.display().to_string())?;
+        optim = optim.load(dir.join("optimizer.bpk")).map_err(|e| io(&dir, e))?;
+        let (resumed_rng, resumed_log) = resume_state(run, step, |l: &DenseStepLog| l.step)?;
+        (rng, log, start) = (resumed_rng, resumed_log, step);
+    }
+    let log_path = run.join("log.jsonl");
+    let mut log_file = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
+    for line in &log {
+        let json = serde_json::to_string(line).map_err(|e| io(&log_path, e))?;
+        writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
+    }
+    let sampling = PointSampling { seed: None, ..config.policy.sampling };
+    let started = Instant::now();
+    let model = std::thread::scope(|scope| -> Result<_, TrainError> {
+        let mut model = model;
+        let (sender, batches) = std::sync::mpsc::sync_channel::<Result<Batch, TrainError>>(1);
+        let sampling = &sampling;
+        scope.spawn(move || {
+            for _ in start..config.steps {
+                let batch = draw_batch(config, set, sampling, &mut rng);
+                let failed = batch.is_err();
+                if sender.send(batch).is_err() || failed {
+                    break;
+                }
+            }
+        });
+        for step in start..config.steps {
+            let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
+            let (input, targets) = batch_tensors(&batch, config, &device)?;
+            let l = dense_loss(&model.forward(&input), &targets, config.dense);
+            let lr = config.learning_rate(step);
+            let line = DenseStepLog {
+                step,
+                lr,
+                total: scalar(l.total.clone()),
+                direction: scalar(l.direction),
+                magnitude: scalar(l.magnitude),
+                rotation: scalar(l.rotation),
+                open: scalar(l.open),
+                smoothness: scalar(l.smoothness),
+                seconds: started.elapsed().as_secs_f64(),
+            };
+            if !line.total.is_finite() {
+                return Err(TrainError::Diverged { step, value: line.total });
+            }
+            let grads = GradientsParams::from_grads(l.total.backward(), &model);
+            model = optim.step(lr, model, grads);
+            let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
+            writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
+            on_step(&line);
+            log.push(line);
+            if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
+                let weights = save_dense_weights(&model.valid())?;
+                save_checkpoint(run, step + 1, &model, &optim, &batch.rng, config, weights)?;
+            }
+        }
+        Ok(model)
+    })?;
+    let inference = model.valid();
+    let model_dir = run.join("model");
+    std::fs::create_dir_all(&model_dir).map_err(|e| io(&model_dir, e))?;
+    let policy = serde_json::to_string_pretty(&config.policy).map_err(|e| io(run, e))?;
+    let path = model_dir.join("config.json");
+    std::fs::write(&path, policy).map_err(|e| io(&path, e))?;
+    let path = model_dir.join("model.safetensors");
+    std::fs::write(&path, save_dense_weights(&inference)?).map_err(|e| io(&path, e))?;
+    Ok(DenseTrainedRun { model: inference, log, seconds: started.elapsed().as_secs_f64(), start })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::SceneBounds;
+    use crate::model::SgrV2Config;
+    use crate::policy::PolicyConfig;
+    use crate::sim::{demonstrate, task_by_name};
+
+    fn short_run(steps: usize) -> TrainConfig {
+        let mut network = SgrV2Config::tiny();
+        network.head_channels = 32;
+        let mut policy = PolicyConfig::dense(network);
+        policy.network.num_points = 256;
+        policy.sampling = PointSampling { points: 256, fps_points: 300, seed: Some(0) };
+        TrainConfig { steps, batch: 2, checkpoint_every: steps, ..TrainConfig::dense_paper(policy) }
+    }
+
+    fn set() -> DenseTrainingSet {
+        let task = task_by_name("reach_target").unwrap();
+        let episode = demonstrate(task, 0).unwrap().episode;
+        DenseTrainingSet::new(vec![episode], SceneBounds::RLBENCH)
+    }
+
+    fn scratch(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("sgrv2-dense-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        dir
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_weights_and_a_resume_the_same_as_one_run() {
+        let set = set();
+        let dir = scratch("seed");
+        let config = TrainConfig { checkpoint_every: 2, ..short_run(4) };
+        let a = train_dense(&config, &set, &dir.join("a"), false, |_| {}).unwrap();
+        let b = train_dense(&config, &set, &dir.join("b"), false, |_| {}).unwrap();
+        let weights = |r: &DenseTrainedRun| save_dense_weights(&r.model).unwrap();
+        assert_eq!(weights(&a), weights(&b));
+        // The same run stopped after its checkpoint at step 2, resumed.
+        let c_dir = dir.join("c");
+        train_dense(&config, &set, &c_dir, false, |_| {}).unwrap();
+        std::fs::remove_dir_all(checkpoint_dir(&c_dir, 4)).unwrap();
+        let c = train_dense(&config, &set, &c_dir, true, |_| {}).unwrap();
+        assert_eq!(c.start, 2);
+        assert_eq!(weights(&a), weights(&c));
+        // The log's lines before the checkpoint come back from JSON (f64 text of an f32 loss).
+        let totals = |r: &DenseTrainedRun| r.log.iter().map(|l| l.total as f32).collect::<Vec<_>>();
+        assert_eq!(totals(&a), totals(&c));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_short_run_lowers_every_term() {
+        let set = set();
+        let dir = scratch("short");
+        let config = TrainConfig { lr: 0.001, batch: 4, ..short_run(80) };
+        let run = train_dense(&config, &set, &dir, false, |_| {}).unwrap();
+        type Term = fn(&DenseStepLog) -> f64;
+        let mean = |lines: &[DenseStepLog], term: Term| {
+            lines.iter().map(term).sum::<f64>() / lines.len() as f64
+        };
+        let (first, last) = (&run.log[..10], &run.log[70..]);
+        let terms: [(&str, Term); 5] = [
+            ("direction", |l| l.direction),
+            ("magnitude", |l| l.magnitude),
+            ("rotation", |l| l.rotation),
+            ("open", |l| l.open),
+            ("smoothness", |l| l.smoothness),
+        ];
+        for (name, term) in terms {
+            let (a, b) = (mean(first, term), mean(last, term));
+            assert!(b < a, "{name}: {a} over the first 10 steps, {b} over the last 10");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
