@@ -8,6 +8,19 @@ use super::Episode;
 use crate::geometry::{Pose, Quaternion};
 use serde::{Deserialize, Serialize};
 
+/// The longest motion of one step (metres); the dense closed loop shortens longer ones to it. The
+/// suite's demonstrations move at most 2 cm a frame.
+pub const MAX_STEP_METRES: f64 = 0.03;
+
+/// The largest turn of one step (radians, 15 degrees); the demonstrations turn at most 10 a frame.
+pub const MAX_STEP_RADIANS: f64 = 15.0 * std::f64::consts::PI / 180.0;
+
+/// The cameras a dense policy sees (the paper: a front and a wrist camera).
+pub const DENSE_CAMERAS: [&str; 2] = ["front", "wrist"];
+
+/// A step shorter than this (metres) does not move the gripper.
+pub const STILL_METRES: f64 = 1e-6;
+
 /// The gripper's motion in one control step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DeltaAction {
@@ -44,6 +57,12 @@ impl DeltaAction {
     /// The displacement's length (metres).
     pub fn magnitude(&self) -> f64 {
         self.translation.iter().map(|c| c * c).sum::<f64>().sqrt()
+    }
+
+    /// Whether the step moves the gripper at all (longer than [`STILL_METRES`]); one that does not
+    /// only opens or closes it, and has no direction.
+    pub fn moves(&self) -> bool {
+        self.magnitude() > STILL_METRES
     }
 
     /// The turn's angle (radians).

@@ -15,7 +15,7 @@ pub mod samples;
 pub mod sampling;
 pub mod scan;
 
-pub use delta::{DeltaAction, dense_actions};
+pub use delta::{DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, dense_actions};
 pub use episode::{CameraView, DepthImage, Episode, KeyframeAction, Observation, RgbImage};
 pub use error::DataError;
 pub use files::FileMap;

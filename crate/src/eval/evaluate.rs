@@ -130,16 +130,23 @@ pub fn evaluate(
         });
     }
     let rates: Vec<f64> = policies.iter().map(|p| p.closed_loop.success_rate).collect();
-    let mean = rates.iter().sum::<f64>() / rates.len().max(1) as f64;
-    let spread = if rates.len() > 1 {
-        (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (rates.len() - 1) as f64).sqrt()
-    } else {
-        (mean * (1.0 - mean) / seeds.len().max(1) as f64).sqrt()
-    };
+    let (mean, spread) = success_and_spread(&rates, seeds.len());
     Ok(EvalReport {
         task: task.name().into(),
         success_rate: mean,
         success_spread: spread,
         policies,
     })
+}
+
+/// The mean success of `rates` (one per policy) and its spread: the standard deviation over the
+/// policies, or for one policy the binomial standard error over its `episodes`.
+pub(crate) fn success_and_spread(rates: &[f64], episodes: usize) -> (f64, f64) {
+    let mean = rates.iter().sum::<f64>() / rates.len().max(1) as f64;
+    let spread = if rates.len() > 1 {
+        (rates.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (rates.len() - 1) as f64).sqrt()
+    } else {
+        (mean * (1.0 - mean) / episodes.max(1) as f64).sqrt()
+    };
+    (mean, spread)
 }

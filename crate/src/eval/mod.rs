@@ -1,17 +1,25 @@
 //! Evaluation: closed-loop success in the task suite on fresh seeds (the one closed loop every driver
-//! steps), offline errors against held-out demonstrations, and the reports (a table for the terminal,
+//! steps, and dense control's), offline errors against held-out demonstrations, and the reports (a table for the terminal,
 //! JSON for the page and the model cards).
 
 pub mod closed_loop;
+pub mod dense_closed_loop;
+pub mod dense_offline;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod evaluate;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod evaluate_dense;
 pub mod offline;
 
 pub use closed_loop::{
     ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, EpisodeOutcome, closed_loop, run_episode,
 };
+pub use dense_closed_loop::{DenseEpisode, DenseStep, dense_closed_loop, run_dense_episode};
+pub use dense_offline::{DenseOfflineReport, dense_offline};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};
+#[cfg(not(target_arch = "wasm32"))]
+pub use evaluate_dense::{DenseEvalReport, DensePolicyReport, evaluate_dense};
 pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline, offline_async};
 
 /// The first seed of evaluation episodes: far from the training seeds (0, 1, ...).

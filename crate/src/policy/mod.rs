@@ -5,6 +5,7 @@
 //! - [`config`]: what a model folder's `config.json` holds (network, bounds, sampling).
 //! - [`preprocess`]: the one crop -> sample -> normalize, which training calls too.
 //! - [`dense_input`]: dense control's cloud (front and wrist cameras, the end-effector frame).
+//! - [`dense_policy`]: a dense-control policy, its model folder and one delta action.
 //! - [`prediction`]: the prediction, its stage timings, and why one fails.
 //! - [`predict`]: the [`Policy`] and its one prediction core, read back synchronously or not.
 //! - [`imagenet`]: a camera image -> a 2-D encoder's input, torchvision's ImageNet way (resizing as
@@ -21,6 +22,7 @@
 pub mod clip_input;
 pub mod config;
 pub mod dense_input;
+pub mod dense_policy;
 pub mod folder;
 pub mod imagenet;
 pub mod predict;
@@ -31,6 +33,7 @@ pub mod semantic_colours;
 pub mod semantic_input;
 
 pub use config::{Control, PolicyConfig};
+pub use dense_policy::{DensePolicy, DensePrediction};
 #[cfg(not(target_arch = "wasm32"))]
 pub use folder::PolicySource;
 pub use predict::{Policy, read_sync};

@@ -9,18 +9,8 @@ use super::render::render_rig;
 use super::rig::rig;
 use super::scene::Scene;
 use super::tasks::{Palette, Task, reset};
-use crate::data::{DeltaAction, Observation};
+use crate::data::{DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, Observation};
 use crate::geometry::SceneBounds;
-
-/// The cameras a dense policy sees (the paper: a front and a wrist camera).
-pub const DENSE_CAMERAS: [&str; 2] = ["front", "wrist"];
-
-/// The longest motion of one step (metres); longer ones are shortened to it. The demonstrations move
-/// at most 2 cm a frame.
-pub const MAX_STEP_METRES: f64 = 0.03;
-
-/// The largest turn of one step (radians, 15 degrees); the demonstrations turn at most 10 a frame.
-pub const MAX_STEP_RADIANS: f64 = 15.0 * std::f64::consts::PI / 180.0;
 
 /// Steps before an episode of `task` ends: twice its longest demonstration to success (seeds 0-49,
 /// one action per frame; 36, 41, 63, 73, 84, 44, 98 and 45 steps in `--list` order), rounded up to

@@ -4,10 +4,12 @@
 //! drop (the paper's dense settings); the random subset of the down-sampling differs per draw.
 
 use super::dense_loss::DenseTarget;
-use crate::data::{DataError, Episode, PointSampling, dense_actions};
+use crate::data::{
+    DENSE_CAMERAS, DataError, Episode, MAX_STEP_METRES, MAX_STEP_RADIANS, PointSampling,
+    dense_actions,
+};
 use crate::geometry::SceneBounds;
 use crate::policy::dense_input::dense_points;
-use crate::sim::dense_env::{DENSE_CAMERAS, MAX_STEP_METRES, MAX_STEP_RADIANS};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 

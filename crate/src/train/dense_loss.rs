@@ -12,16 +12,13 @@ use burn::prelude::*;
 /// `beta_4` (smoothness).
 pub const BETA: [f64; 4] = [10.0, 1.0, 1.0, 0.3];
 
-/// A step shorter than this (metres) has no direction to learn.
-pub const STILL_METRES: f64 = 1e-6;
-
 /// One action as the training targets: the direction of motion, whether there is one, and the
 /// magnitude and the rotation vector in units of the step limits.
 ///
 /// NOTE: the paper leaves the magnitude's scale open. Its benchmarks' controllers (ManiSkill2's
 /// normalized delta-pose controller, robosuite's) take actions normalized by their step limits, so
-/// the targets here are the motion over [`crate::sim::dense_env::MAX_STEP_METRES`] and the turn over
-/// [`crate::sim::dense_env::MAX_STEP_RADIANS`]: every target lies in `[-1, 1]`, where metres and
+/// the targets here are the motion over [`crate::data::MAX_STEP_METRES`] and the turn over
+/// [`crate::data::MAX_STEP_RADIANS`]: every target lies in `[-1, 1]`, where metres and
 /// radians would give the squared errors of 2 cm and 0.1 rad a weight of 1e-4 and 1e-2 against
 /// the open state's cross-entropy.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +39,7 @@ impl DenseTarget {
     /// The targets of `action`, with the step limits `metres` and `radians`.
     pub fn new(action: &DeltaAction, metres: f64, radians: f64) -> Self {
         let m = action.magnitude();
-        let moving = m > STILL_METRES;
+        let moving = action.moves();
         Self {
             direction: if moving { action.translation.map(|c| (c / m) as f32) } else { [0.0; 3] },
             moving: if moving { 1.0 } else { 0.0 },

@@ -1,11 +1,12 @@
 //! `sgrv2 eval`: a policy on a task of the suite — closed-loop success over fresh seeds (disjoint from
 //! the training seeds) and offline errors on held-out demonstrations; with `--run RUN --last 5`, the
-//! paper's protocol (the mean over the run's last 5 checkpoints). A table, or `--json`.
+//! paper's protocol (the mean over the run's last 5 checkpoints). Dense-control model folders are
+//! evaluated the dense way (their own closed loop and offline errors). A table, or `--json`.
 
 use crate::options::{BackendArg, ModelArg};
 use indicatif::{ProgressBar, ProgressStyle};
-use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate};
-use sgrv2::policy::PolicySource;
+use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate, evaluate_dense};
+use sgrv2::policy::{Control, PolicyConfig, PolicySource};
 use sgrv2::sim::Palette;
 use sgrv2::train::last_checkpoints;
 use std::path::PathBuf;
@@ -123,6 +124,80 @@ pub fn evaluate_with_progress(
     Ok(report)
 }
 
+/// The folders of `models` when they are dense-control policies (their `config.json` says so),
+/// `None` when they are keyframe ones; an error for a mix, or a dense policy given as a weights
+/// file.
+fn dense_folders(models: &[PolicySource]) -> anyhow::Result<Option<Vec<PathBuf>>> {
+    let mut dense = Vec::new();
+    for source in models {
+        let PolicySource::Folder(dir) = source else { continue };
+        let path = dir.join("config.json");
+        let Ok(text) = std::fs::read_to_string(&path) else { continue };
+        let config: PolicyConfig =
+            serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        if config.control == Control::Dense {
+            dense.push(dir.clone());
+        }
+    }
+    match dense.len() {
+        0 => Ok(None),
+        n if n == models.len() => Ok(Some(dense)),
+        _ => anyhow::bail!("the models mix dense and keyframe policies; evaluate them apart"),
+    }
+}
+
+/// `sgrv2 eval` of dense-control model folders.
+fn run_dense(dirs: &[PathBuf], settings: &EvalSettings, args: &Args) -> anyhow::Result<()> {
+    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(settings.episodes) };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let r = evaluate_dense(dirs, settings, &args.backend.device()?, |p| {
+        if p.episode == 1 {
+            bar.reset();
+            bar.set_message(p.model.display().to_string());
+        }
+        bar.set_position(p.episode as u64);
+    })?;
+    bar.finish_and_clear();
+    if args.json {
+        outln!("{}", serde_json::to_string_pretty(&r)?);
+        return Ok(());
+    }
+    outln!(
+        "task {} (dense control): closed-loop success {:.1} % +- {:.1} ({} polic{}, {} colours)",
+        r.task,
+        100.0 * r.success_rate,
+        100.0 * r.success_spread,
+        r.policies.len(),
+        if r.policies.len() == 1 { "y" } else { "ies" },
+        settings.palette.name()
+    );
+    outln!(
+        "{:<48} {:>9} {:>14} {:>13} {:>12} {:>7}",
+        "model",
+        "success",
+        "direction deg",
+        "magnitude mm",
+        "rotation deg",
+        "open"
+    );
+    for p in &r.policies {
+        let o = &p.offline;
+        outln!(
+            "{:<48} {:>8.1}% {:>14.1} {:>13.2} {:>12.2} {:>6.0}%",
+            p.model,
+            100.0 * p.closed_loop.success_rate,
+            o.direction_error_deg,
+            o.magnitude_error_mm,
+            o.rotation_error_deg,
+            100.0 * o.open_accuracy
+        );
+    }
+    Ok(())
+}
+
 /// Runs `sgrv2 eval`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let models: Vec<PolicySource> = match (args.model.source()?, &args.run) {
@@ -139,6 +214,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         palette: args.colours,
         heldout: args.heldout,
     };
+    if let Some(dirs) = dense_folders(&models)? {
+        return run_dense(&dirs, &settings, args);
+    }
     let report = evaluate_with_progress(&models, &settings, &args.backend, args.json)?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);

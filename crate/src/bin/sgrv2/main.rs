@@ -26,6 +26,7 @@ mod stdout;
 mod study;
 mod study_scene;
 mod train;
+mod train_dense;
 mod twin_scenes;
 mod yaw_cue;
 mod yaw_probe;

@@ -38,21 +38,34 @@ pub enum YawLabel {
     Turns,
 }
 
+/// The paper's two control modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControlArg {
+    /// The next keyframe, executed by the planner (RLBench's mode).
+    Keyframe,
+    /// One delta action per step in the end-effector frame, the paper's dense recipe (lr 0.0003,
+    /// no warm-up, no augmentation, 1,200 points from the front and wrist cameras).
+    Dense,
+}
+
 /// Arguments of `sgrv2 train`.
 #[derive(clap::Args)]
 pub struct Args {
+    /// The control mode.
+    #[arg(long, value_enum, default_value_t = ControlArg::Keyframe)]
+    pub control: ControlArg,
     /// A suite task to generate demonstrations of (see `sgrv2 generate --list`).
     #[arg(long, conflicts_with = "data")]
-    task: Option<String>,
+    pub(crate) task: Option<String>,
     /// An RLBench-layout dataset folder (every episode under it is used) instead of `--task`.
     #[arg(long)]
-    data: Option<PathBuf>,
+    pub(crate) data: Option<PathBuf>,
     /// Demonstrations generated for `--task`.
     #[arg(long, default_value_t = 5)]
     pub demos: u64,
     /// Seed of the first generated demonstration (demonstration k uses demo-seed + k).
     #[arg(long, default_value_t = 0)]
-    demo_seed: u64,
+    pub(crate) demo_seed: u64,
     /// Network preset: `tiny` (trains on 2 cores), `s`, `b`, `l`, `xl` (the authors').
     #[arg(long, default_value = "tiny")]
     preset: String,
@@ -119,10 +132,10 @@ pub struct Args {
     yaw_label: YawLabel,
     /// The run folder.
     #[arg(long)]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Continue the run in `--out` from its last checkpoint.
     #[arg(long)]
-    resume: bool,
+    pub(crate) resume: bool,
     #[command(flatten)]
     backend: BackendArg,
 }
@@ -147,6 +160,7 @@ pub fn shipped_steps(task: &str) -> usize {
 pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_steps(task);
     Args {
+        control: ControlArg::Keyframe,
         task: Some(task.into()),
         data: None,
         demos: 5,
@@ -202,6 +216,9 @@ impl Args {
     pub fn argv(&self) -> Vec<String> {
         let mut argv = vec!["train".to_string()];
         let mut flag = |name: &str, value: String| argv.extend([format!("--{name}"), value]);
+        if self.control != ControlArg::Keyframe {
+            flag("control", value_name(&self.control));
+        }
         if let Some(task) = &self.task {
             flag("task", task.clone());
             flag("demos", self.demos.to_string());
@@ -287,6 +304,9 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     } else if args.semantic_layer.is_some() || args.semantic_weights.is_some() {
         anyhow::bail!("--semantic-layer and --semantic-weights need --semantic");
     }
+    if args.control == ControlArg::Dense {
+        return dense_train_config(args, network);
+    }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
     {
@@ -325,6 +345,35 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
     config.policy.validate()?;
     // Refused here, before the run folder is made, as the library would refuse it.
+    config.validate()?;
+    Ok(config)
+}
+
+/// The dense recipe with the overrides that apply to it (the augmentation and semantic options do
+/// not: the paper's dense control has neither).
+fn dense_train_config(
+    args: &Args,
+    network: sgrv2::model::SgrV2Config,
+) -> anyhow::Result<TrainConfig> {
+    if args.semantic.is_some() || args.perturb_yaw.is_some() || args.perturb_translation.is_some() {
+        anyhow::bail!(
+            "--control dense: --semantic, --perturb-yaw and --perturb-translation are keyframe \
+             options (dense control trains without augmentation or the semantic branch)"
+        );
+    }
+    let mut policy = PolicyConfig::dense(network.clone());
+    if args.points.is_some() {
+        policy = PolicyConfig { control: policy.control, ..PolicyConfig::new(network) };
+    }
+    let mut config = TrainConfig::dense_paper(policy);
+    config.dense = args.ablation != Ablation::NoDense;
+    config.seed = args.seed;
+    config.steps = args.steps.unwrap_or(config.steps);
+    config.batch = args.batch.unwrap_or(config.batch);
+    config.lr = args.lr.unwrap_or(config.lr);
+    config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
+    config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
+    config.policy.validate()?;
     config.validate()?;
     Ok(config)
 }
@@ -377,6 +426,9 @@ pub fn loss_curve(log: &[StepLog], title: &str) -> String {
 /// Runs `sgrv2 train`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut config = train_config(args)?;
+    if args.control == ControlArg::Dense {
+        return super::train_dense::run(args, &config);
+    }
     let device = args.backend.device()?;
     let episodes =
         demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;

@@ -1,0 +1,75 @@
+//! `sgrv2 eval` for dense-control policies: closed-loop success over fresh seeds and offline errors
+//! on held-out demonstrations ([`super::dense_offline`]), for one model folder or a run's last
+//! checkpoints (the paper's protocol), with the same settings and spread as keyframe evaluation.
+
+use super::HELDOUT_SEED_OFFSET;
+use super::closed_loop::ClosedLoopReport;
+use super::dense_closed_loop::dense_closed_loop;
+use super::dense_offline::{DenseOfflineReport, dense_offline};
+use super::evaluate::{EvalError, EvalProgress, EvalSettings, success_and_spread};
+use crate::policy::DensePolicy;
+use crate::sim::{demonstrate, task_by_name};
+use burn::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// One dense policy's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DensePolicyReport {
+    /// The model folder.
+    pub model: String,
+    /// Closed loop.
+    pub closed_loop: ClosedLoopReport,
+    /// Offline.
+    pub offline: DenseOfflineReport,
+}
+
+/// Dense evaluation of one or more model folders of a task.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DenseEvalReport {
+    /// The task.
+    pub task: String,
+    /// Mean closed-loop success over the policies.
+    pub success_rate: f64,
+    /// Its spread (standard deviation over policies, or the binomial standard error of one).
+    pub success_spread: f64,
+    /// Every policy.
+    pub policies: Vec<DensePolicyReport>,
+}
+
+/// Evaluates the dense model folders `models` with `settings` on `device`, reporting `progress`.
+pub fn evaluate_dense(
+    models: &[PathBuf],
+    settings: &EvalSettings,
+    device: &Device,
+    mut progress: impl FnMut(EvalProgress<'_>),
+) -> Result<DenseEvalReport, EvalError> {
+    let task = task_by_name(&settings.task)
+        .ok_or_else(|| EvalError::UnknownTask(settings.task.clone()))?;
+    if settings.episodes == 0 {
+        return Err(EvalError::Empty("--episodes 0: evaluate at least one closed-loop episode"));
+    }
+    if models.is_empty() {
+        return Err(EvalError::Empty("no policy to evaluate"));
+    }
+    let heldout: Vec<_> = (0..settings.heldout)
+        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
+        .collect::<Result<_, _>>()?;
+    let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
+    let mut policies = Vec::new();
+    for dir in models {
+        let policy = DensePolicy::load_dir(dir, device)?;
+        let closed = dense_closed_loop(&policy, task, &seeds, settings.palette, |done, total| {
+            progress(EvalProgress { model: dir, episode: done, episodes: total })
+        })?;
+        let offline = dense_offline(&policy, &heldout)?;
+        policies.push(DensePolicyReport {
+            model: dir.display().to_string(),
+            closed_loop: closed,
+            offline,
+        });
+    }
+    let rates: Vec<f64> = policies.iter().map(|p| p.closed_loop.success_rate).collect();
+    let (success_rate, success_spread) = success_and_spread(&rates, seeds.len());
+    Ok(DenseEvalReport { task: task.name().into(), success_rate, success_spread, policies })
+}
