@@ -367,6 +367,41 @@ fn eval_json_reports_the_shipped_model_and_train_names_bad_options() {
 }
 
 #[test]
+fn train_and_eval_take_dense_control_and_refuse_keyframe_options_for_it() {
+    let out_dir = std::env::temp_dir().join(format!("sgrv2-cli-dense-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let out = out_dir.to_str().unwrap();
+    let train = ["train", "--control", "dense", "--task", "reach_target", "--demos", "1"];
+    let short = ["--steps", "2", "--batch", "2", "--points", "256", "--out", out];
+    let done = sgrv2(&[&train[..], &short[..]].concat());
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    let config = std::fs::read_to_string(out_dir.join("model/config.json")).unwrap();
+    assert!(config.contains("\"control\": \"dense\""), "{config}");
+    let model = out_dir.join("model");
+    let eval = ["eval", "--model", model.to_str().unwrap(), "--task", "reach_target"];
+    let report = sgrv2(&[&eval[..], &["--episodes", "1", "--heldout", "1", "--json"]].concat());
+    assert!(report.status.success(), "{}", String::from_utf8_lossy(&report.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&report.stdout).unwrap();
+    let policy = &v["policies"][0];
+    assert_eq!(policy["closed_loop"]["episodes"].as_array().unwrap().len(), 1);
+    assert!(policy["offline"]["count"].as_u64().unwrap() > 10, "{policy}");
+    // The keyframe evaluation of a dense folder is refused, naming the field.
+    let predict =
+        sgrv2(&["predict", "--model", model.to_str().unwrap(), &episode(0).display().to_string()]);
+    assert!(!predict.status.success());
+    assert!(
+        String::from_utf8_lossy(&predict.stderr).contains("control"),
+        "{}",
+        String::from_utf8_lossy(&predict.stderr)
+    );
+    // Augmentation is a keyframe option.
+    let refused = sgrv2(&[&train[..], &short[..], &["--perturb-yaw", "10"]].concat());
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--perturb-yaw"));
+    let _ = std::fs::remove_dir_all(&out_dir);
+}
+
+#[test]
 fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
     let models = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
     let dir = std::env::temp_dir().join(format!("sgrv2-site-{}", std::process::id()));
