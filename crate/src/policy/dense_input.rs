@@ -10,6 +10,15 @@ use crate::geometry::{Pose, SceneBounds};
 /// Points a dense policy sees (the paper's 1,200).
 pub const DENSE_POINTS: usize = 1200;
 
+/// The unit of the rotation the dense network predicts (radians): one degree.
+// NOTE: the paper leaves the unit open. In units of the 15-degree step limit the demonstrations'
+// turns (0.5 degrees a frame on average) gave targets of about 0.03, a squared error of 1e-3
+// beside a total loss near 1, which the trained networks ignored (offline error 0.487 degrees a
+// frame with 5 and with 50 demonstrations, the demonstrations' own mean turn). In degrees the term
+// is about 0.4 and the network is pushed to turn; on pick_and_lift that alone did not make the
+// cube's yaw read (README, "Dense control").
+pub const ROTATION_UNIT_RADIANS: f64 = std::f64::consts::PI / 180.0;
+
 /// Normalized units per metre in the end-effector frame.
 // NOTE: the paper does not say how the end-effector frame is scaled; the keyframe cloud's scale (the
 // 1 m workspace to [-1, 1], 2 units a metre) keeps the ball-query radius of 0.1 at 5 cm.

@@ -3,7 +3,7 @@
 //! behind it for the viewer (the cloud, the direction weights, each point's target).
 
 use super::config::{Control, PolicyConfig};
-use super::dense_input::{dense_points, from_end_effector};
+use super::dense_input::{ROTATION_UNIT_RADIANS, dense_points, from_end_effector};
 use super::prediction::PolicyError;
 use crate::data::{
     DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, Observation, PointCloud,
@@ -106,7 +106,7 @@ impl DensePolicy {
         let metres = magnitude.min(1.0) * MAX_STEP_METRES;
         let action = DeltaAction {
             translation: std::array::from_fn(|i| direction[i] as f64 / length * metres),
-            rotation: std::array::from_fn(|i| rotation[i] as f64 * MAX_STEP_RADIANS),
+            rotation: std::array::from_fn(|i| rotation[i] as f64 * ROTATION_UNIT_RADIANS),
             gripper_open: open[1] > 0.5,
         }
         .clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);

@@ -5,11 +5,10 @@
 
 use super::dense_loss::DenseTarget;
 use crate::data::{
-    DENSE_CAMERAS, DataError, Episode, MAX_STEP_METRES, MAX_STEP_RADIANS, PointSampling,
-    dense_actions,
+    DENSE_CAMERAS, DataError, Episode, MAX_STEP_METRES, PointSampling, dense_actions,
 };
 use crate::geometry::SceneBounds;
-use crate::policy::dense_input::dense_points;
+use crate::policy::dense_input::{ROTATION_UNIT_RADIANS, dense_points};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -40,7 +39,7 @@ impl DenseTrainingSet {
             .enumerate()
             .flat_map(|(e, episode)| {
                 dense_actions(episode).into_iter().enumerate().map(move |(f, action)| {
-                    (e, f, DenseTarget::new(&action, MAX_STEP_METRES, MAX_STEP_RADIANS))
+                    (e, f, DenseTarget::new(&action, MAX_STEP_METRES, ROTATION_UNIT_RADIANS))
                 })
             })
             .collect();

@@ -12,15 +12,15 @@ use burn::prelude::*;
 /// `beta_4` (smoothness).
 pub const BETA: [f64; 4] = [10.0, 1.0, 1.0, 0.3];
 
-/// One action as the training targets: the direction of motion, whether there is one, and the
-/// magnitude and the rotation vector in units of the step limits.
+/// One action as the training targets: the direction of motion, whether there is one, the
+/// magnitude in units of the step limit and the rotation vector in the dense network's rotation
+/// unit.
 ///
-/// NOTE: the paper leaves the magnitude's scale open. Its benchmarks' controllers (ManiSkill2's
-/// normalized delta-pose controller, robosuite's) take actions normalized by their step limits, so
-/// the targets here are the motion over [`crate::data::MAX_STEP_METRES`] and the turn over
-/// [`crate::data::MAX_STEP_RADIANS`]: every target lies in `[-1, 1]`, where metres and
-/// radians would give the squared errors of 2 cm and 0.1 rad a weight of 1e-4 and 1e-2 against
-/// the open state's cross-entropy.
+/// NOTE: the paper leaves the scales open. Its benchmarks' controllers (ManiSkill2's normalized
+/// delta-pose controller, robosuite's) take actions normalized by their step limits, so the
+/// magnitude here is the motion over [`crate::data::MAX_STEP_METRES`] (in `[0, 1]`; metres would
+/// give a 2 cm error a squared weight of 4e-4); the rotation is in
+/// [`crate::policy::dense_input::ROTATION_UNIT_RADIANS`] (see its note).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DenseTarget {
     /// Unit direction of the motion in the end-effector frame (zeros when still).
@@ -29,14 +29,14 @@ pub struct DenseTarget {
     pub moving: f32,
     /// The motion's length over the step limit.
     pub magnitude: f32,
-    /// The rotation vector over the turn limit.
+    /// The rotation vector over the rotation unit.
     pub rotation: [f32; 3],
     /// Open after the step.
     pub open: bool,
 }
 
 impl DenseTarget {
-    /// The targets of `action`, with the step limits `metres` and `radians`.
+    /// The targets of `action`, the magnitude over `metres`, the rotation over `radians`.
     pub fn new(action: &DeltaAction, metres: f64, radians: f64) -> Self {
         let m = action.magnitude();
         let moving = action.moves();
