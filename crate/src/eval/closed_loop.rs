@@ -142,11 +142,18 @@ pub fn closed_loop(
         episodes.push(read_sync(run_episode(policy, task, seed, palette))?);
         progress(i + 1, seeds.len());
     }
-    let successes = episodes.iter().filter(|e| e.success).count();
-    Ok(ClosedLoopReport {
-        task: task.name().into(),
-        palette,
-        success_rate: successes as f64 / episodes.len().max(1) as f64,
-        episodes,
-    })
+    Ok(ClosedLoopReport::new(task, palette, episodes))
+}
+
+impl ClosedLoopReport {
+    /// The report of `episodes` of `task` (distractors from `palette`).
+    pub fn new(task: &dyn Task, palette: Palette, episodes: Vec<EpisodeOutcome>) -> Self {
+        let successes = episodes.iter().filter(|e| e.success).count();
+        Self {
+            task: task.name().into(),
+            palette,
+            success_rate: successes as f64 / episodes.len().max(1) as f64,
+            episodes,
+        }
+    }
 }

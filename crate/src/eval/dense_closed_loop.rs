@@ -83,11 +83,5 @@ pub fn dense_closed_loop(
         episodes.push(run_dense_episode(policy, task, seed, palette)?);
         progress(i + 1, seeds.len());
     }
-    let successes = episodes.iter().filter(|e| e.success).count();
-    Ok(ClosedLoopReport {
-        task: task.name().into(),
-        palette,
-        success_rate: successes as f64 / episodes.len().max(1) as f64,
-        episodes,
-    })
+    Ok(ClosedLoopReport::new(task, palette, episodes))
 }

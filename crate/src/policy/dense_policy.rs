@@ -68,15 +68,8 @@ impl DensePolicy {
     /// From a model folder.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn load_dir(dir: &std::path::Path, device: &Device) -> Result<Self, ModelError> {
-        let read = |name: &str| {
-            let path = dir.join(name);
-            std::fs::read(&path).map_err(|e| ModelError::Weights {
-                file: path.display().to_string(),
-                reason: e.to_string(),
-            })
-        };
-        let config = String::from_utf8_lossy(&read("config.json")?).into_owned();
-        Self::from_bytes(&config, read("model.safetensors")?, &dir.display().to_string(), device)
+        let (config, weights) = super::folder::read_folder(dir)?;
+        Self::from_bytes(&config, weights, &dir.display().to_string(), device)
     }
 
     /// The weights as `model.safetensors` holds them.

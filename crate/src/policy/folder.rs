@@ -32,15 +32,8 @@ impl Policy {
     /// A policy from a model folder (`config.json` + `model.safetensors`).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn load_dir(dir: &std::path::Path, device: &Device) -> Result<Self, ModelError> {
-        let read = |name: &str| {
-            let path = dir.join(name);
-            std::fs::read(&path).map_err(|e| ModelError::Weights {
-                file: path.display().to_string(),
-                reason: e.to_string(),
-            })
-        };
-        let config = String::from_utf8_lossy(&read("config.json")?).into_owned();
-        Self::from_bytes(&config, read("model.safetensors")?, &dir.display().to_string(), device)
+        let (config, weights) = read_folder(dir)?;
+        Self::from_bytes(&config, weights, &dir.display().to_string(), device)
     }
 
     /// Writes the model folder: `config.json` and `model.safetensors`.
@@ -58,6 +51,20 @@ impl Policy {
         std::fs::write(&path, config).map_err(|e| io(&path, e))?;
         crate::model::weights::save_weights_file(&self.model, &dir.join("model.safetensors"))
     }
+}
+
+/// A model folder's `config.json` text and `model.safetensors` bytes, errors naming the file.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn read_folder(dir: &std::path::Path) -> Result<(String, Vec<u8>), ModelError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read(&path).map_err(|e| ModelError::Weights {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    };
+    let config = String::from_utf8_lossy(&read("config.json")?).into_owned();
+    Ok((config, read("model.safetensors")?))
 }
 
 /// Where a policy comes from, natively.
