@@ -46,9 +46,10 @@ pub fn dense_points(
     bounds: &SceneBounds,
     sampling: &PointSampling,
 ) -> Result<NetworkPoints, DataError> {
-    let mut seen = obs.clone();
-    seen.cameras.retain(|c| cameras.contains(&c.name.as_str()));
-    if seen.cameras.is_empty() {
+    let seen: Vec<usize> = (0..obs.cameras.len())
+        .filter(|&i| cameras.contains(&obs.cameras[i].name.as_str()))
+        .collect();
+    if seen.is_empty() {
         let names: Vec<&str> = obs.cameras.iter().map(|c| c.name.as_str()).collect();
         return Err(DataError::Field {
             file: obs.label.clone(),
@@ -56,8 +57,8 @@ pub fn dense_points(
             reason: format!("has {names:?}, none of {cameras:?} that dense control reads"),
         });
     }
-    let mut points =
-        preprocess(PointSource::Observation(&seen), bounds, sampling, Perturb::default())?;
+    let source = PointSource::Cameras { obs, cameras: &seen };
+    let mut points = preprocess(source, bounds, sampling, Perturb::default())?;
     let gripper = obs.gripper_pose;
     points.xyz = points
         .cloud

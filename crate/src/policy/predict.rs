@@ -222,7 +222,8 @@ impl Policy {
             return Ok(None);
         };
         let observation = match source {
-            PointSource::Observation(observation) => observation,
+            PointSource::Observation(observation)
+            | PointSource::Cameras { obs: observation, .. } => observation,
             PointSource::Cloud { source, .. } => {
                 return Err(PolicyError::Model(ModelError::Config {
                     field: "semantic_encoder".into(),

@@ -11,6 +11,13 @@ use crate::geometry::SceneBounds;
 pub enum PointSource<'a> {
     /// Every camera of an observation, unprojected in f64.
     Observation(&'a Observation),
+    /// Some cameras of an observation (indices into its `cameras`), unprojected in f64.
+    Cameras {
+        /// The observation.
+        obs: &'a Observation,
+        /// Which of its cameras.
+        cameras: &'a [usize],
+    },
     /// A world-frame cloud (a scan: PLY, PCD, or fused RGB-D); `source` names it in errors.
     Cloud {
         /// The points.
@@ -41,6 +48,21 @@ pub struct NetworkPoints {
     pub rgb: Vec<f32>,
 }
 
+/// The cameras `cameras` of `obs`, moved by `moved` and cropped to `bounds`; the error names the
+/// observation when no point is inside (or it has no images).
+fn crop_cameras(
+    obs: &Observation,
+    cameras: &[usize],
+    bounds: &SceneBounds,
+    moved: impl FnMut(SourcePoint) -> SourcePoint,
+) -> Result<PointCloud, DataError> {
+    obs.require_images()?;
+    let pixels = cameras.iter().filter_map(|&c| obs.cameras.get(c)).map(|v| v.depth.metres.len());
+    let total = pixels.sum();
+    PointCloud::crop(obs.source_points(cameras).map(moved), bounds)
+        .non_empty(&obs.label, bounds, total)
+}
+
 /// Crops `source` to `bounds` (after `perturb` moves the points), samples `sampling.points` of them
 /// and normalizes them; the error names the source when no point is inside.
 ///
@@ -60,14 +82,10 @@ pub fn preprocess(
     };
     let cropped = match source {
         PointSource::Observation(obs) => {
-            obs.require_images()?;
             let all: Vec<usize> = (0..obs.cameras.len()).collect();
-            PointCloud::crop(obs.source_points(&all).map(moved), bounds).non_empty(
-                &obs.label,
-                bounds,
-                obs.pixel_count(),
-            )?
+            crop_cameras(obs, &all, bounds, moved)?
         }
+        PointSource::Cameras { obs, cameras } => crop_cameras(obs, cameras, bounds, moved)?,
         PointSource::Cloud { cloud, source } => PointCloud::crop(
             cloud.source_points().map(moved),
             bounds,
