@@ -5,9 +5,10 @@
 use super::closed_loop::{ClosedLoopReport, closed_loop};
 use super::offline::{OfflineReport, offline};
 use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
+use crate::data::Episode;
 use crate::model::ModelError;
 use crate::policy::{PolicyError, PolicySource};
-use crate::sim::{DemoError, Palette, demonstrate, task_by_name};
+use crate::sim::{DemoError, Palette, Task, demonstrate, task_by_name};
 use burn::prelude::Device;
 use serde::Serialize;
 
@@ -104,18 +105,7 @@ pub fn evaluate(
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
 ) -> Result<EvalReport, EvalError> {
-    let task = task_by_name(&settings.task)
-        .ok_or_else(|| EvalError::UnknownTask(settings.task.clone()))?;
-    if settings.episodes == 0 {
-        return Err(EvalError::Empty("--episodes 0: evaluate at least one closed-loop episode"));
-    }
-    if models.is_empty() {
-        return Err(EvalError::Empty("no policy to evaluate"));
-    }
-    let heldout: Vec<_> = (0..settings.heldout)
-        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
-        .collect::<Result<_, _>>()?;
-    let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
+    let (task, heldout, seeds) = evaluation_inputs(settings, models.len())?;
     let mut policies = Vec::new();
     for source in models {
         let policy = source.load(device)?;
@@ -149,4 +139,28 @@ pub(crate) fn success_and_spread(rates: &[f64], episodes: usize) -> (f64, f64) {
         (mean * (1.0 - mean) / episodes.max(1) as f64).sqrt()
     };
     (mean, spread)
+}
+
+/// The task, its held-out demonstrations and the closed-loop seeds an evaluation runs on.
+pub(crate) type EvaluationInputs = (&'static dyn Task, Vec<Episode>, Vec<u64>);
+
+/// What `settings` evaluate `models` policies on; an error for an unknown task, no episodes or no
+/// policy.
+pub(crate) fn evaluation_inputs(
+    settings: &EvalSettings,
+    models: usize,
+) -> Result<EvaluationInputs, EvalError> {
+    let task = task_by_name(&settings.task)
+        .ok_or_else(|| EvalError::UnknownTask(settings.task.clone()))?;
+    if settings.episodes == 0 {
+        return Err(EvalError::Empty("--episodes 0: evaluate at least one closed-loop episode"));
+    }
+    if models == 0 {
+        return Err(EvalError::Empty("no policy to evaluate"));
+    }
+    let heldout: Vec<_> = (0..settings.heldout)
+        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
+        .collect::<Result<_, _>>()?;
+    let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
+    Ok((task, heldout, seeds))
 }

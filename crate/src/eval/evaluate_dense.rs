@@ -2,13 +2,13 @@
 //! on held-out demonstrations ([`super::dense_offline`]), for one model folder or a run's last
 //! checkpoints (the paper's protocol), with the same settings and spread as keyframe evaluation.
 
-use super::HELDOUT_SEED_OFFSET;
 use super::closed_loop::ClosedLoopReport;
 use super::dense_closed_loop::dense_closed_loop;
 use super::dense_offline::{DenseOfflineReport, dense_offline};
-use super::evaluate::{EvalError, EvalProgress, EvalSettings, success_and_spread};
+use super::evaluate::{
+    EvalError, EvalProgress, EvalSettings, evaluation_inputs, success_and_spread,
+};
 use crate::policy::DensePolicy;
-use crate::sim::{demonstrate, task_by_name};
 use burn::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -44,18 +44,7 @@ pub fn evaluate_dense(
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
 ) -> Result<DenseEvalReport, EvalError> {
-    let task = task_by_name(&settings.task)
-        .ok_or_else(|| EvalError::UnknownTask(settings.task.clone()))?;
-    if settings.episodes == 0 {
-        return Err(EvalError::Empty("--episodes 0: evaluate at least one closed-loop episode"));
-    }
-    if models.is_empty() {
-        return Err(EvalError::Empty("no policy to evaluate"));
-    }
-    let heldout: Vec<_> = (0..settings.heldout)
-        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
-        .collect::<Result<_, _>>()?;
-    let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
+    let (task, heldout, seeds) = evaluation_inputs(settings, models.len())?;
     let mut policies = Vec::new();
     for dir in models {
         let policy = DensePolicy::load_dir(dir, device)?;
