@@ -10,6 +10,7 @@ pub mod dense_env;
 pub mod env;
 pub mod motion;
 pub mod palette;
+pub mod random_actions;
 pub mod render;
 pub mod rig;
 pub mod robot;

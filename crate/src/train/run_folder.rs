@@ -77,21 +77,23 @@ pub fn checkpoints(run: &Path) -> Vec<usize> {
     steps
 }
 
-/// A run's `log.jsonl`, one [`StepLog`] per line (lines that do not parse are skipped).
-pub fn read_log(run: &Path) -> Result<Vec<StepLog>, TrainError> {
+/// A run's `log.jsonl`, one line per step ([`StepLog`] for keyframe runs,
+/// [`super::DenseStepLog`] for dense ones; lines that do not parse are skipped).
+pub fn read_log<L: serde::de::DeserializeOwned>(run: &Path) -> Result<Vec<L>, TrainError> {
     let path = run.join("log.jsonl");
     let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
     Ok(text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect())
 }
 
-/// The training time of a log: its `seconds` restart at every resumption, so the segments are summed.
-pub fn wall_seconds(log: &[StepLog]) -> f64 {
+/// The training time of a log from its lines' `seconds`, which restart at every resumption, so the
+/// segments are summed.
+pub fn wall_seconds(seconds: impl IntoIterator<Item = f64>) -> f64 {
     let (mut wall, mut previous) = (0.0, 0.0);
-    for line in log {
-        if line.seconds < previous {
+    for s in seconds {
+        if s < previous {
             wall += previous;
         }
-        previous = line.seconds;
+        previous = s;
     }
     wall + previous
 }

@@ -5,7 +5,9 @@
 
 use crate::options::{BackendArg, ModelArg};
 use indicatif::{ProgressBar, ProgressStyle};
-use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate, evaluate_dense};
+use sgrv2::eval::{
+    DenseEvalReport, EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate, evaluate_dense,
+};
 use sgrv2::policy::{Control, PolicyConfig, PolicySource};
 use sgrv2::sim::Palette;
 use sgrv2::train::last_checkpoints;
@@ -146,14 +148,20 @@ fn dense_folders(models: &[PolicySource]) -> anyhow::Result<Option<Vec<PathBuf>>
     }
 }
 
-/// `sgrv2 eval` of dense-control model folders.
-fn run_dense(dirs: &[PathBuf], settings: &EvalSettings, args: &Args) -> anyhow::Result<()> {
-    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(settings.episodes) };
+/// Evaluates the dense model folders `dirs` with `settings` on `backend`, with a progress bar
+/// unless `quiet`.
+pub fn evaluate_dense_with_progress(
+    dirs: &[PathBuf],
+    settings: &EvalSettings,
+    backend: &BackendArg,
+    quiet: bool,
+) -> anyhow::Result<DenseEvalReport> {
+    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(settings.episodes) };
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let r = evaluate_dense(dirs, settings, &args.backend.device()?, |p| {
+    let report = evaluate_dense(dirs, settings, &backend.device()?, |p| {
         if p.episode == 1 {
             bar.reset();
             bar.set_message(p.model.display().to_string());
@@ -161,6 +169,12 @@ fn run_dense(dirs: &[PathBuf], settings: &EvalSettings, args: &Args) -> anyhow::
         bar.set_position(p.episode as u64);
     })?;
     bar.finish_and_clear();
+    Ok(report)
+}
+
+/// `sgrv2 eval` of dense-control model folders.
+fn run_dense(dirs: &[PathBuf], settings: &EvalSettings, args: &Args) -> anyhow::Result<()> {
+    let r = evaluate_dense_with_progress(dirs, settings, &args.backend, args.json)?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());

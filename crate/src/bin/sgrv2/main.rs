@@ -21,6 +21,7 @@ mod options;
 mod predict;
 mod semantic_layers;
 mod ship;
+mod ship_dense;
 mod site;
 mod stdout;
 mod study;

@@ -6,6 +6,7 @@
 use crate::eval::evaluate_with_progress;
 use crate::options::BackendArg;
 use crate::train;
+use crate::train::ControlArg;
 use anyhow::Context;
 use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
 use sgrv2::model::semantic::SemanticEncoder;
@@ -23,28 +24,32 @@ use std::path::{Path, PathBuf};
 pub struct Args {
     /// The suite task.
     #[arg(long)]
-    task: String,
+    pub(super) task: String,
     /// Where runs live (the run is `<runs>/<task>`).
     #[arg(long, default_value = "runs")]
-    runs: PathBuf,
+    pub(super) runs: PathBuf,
     /// Where models live (the model is `<models>/<task>`).
     #[arg(long, default_value = "models")]
-    models: PathBuf,
+    pub(super) models: PathBuf,
     /// Closed-loop episodes (fresh seeds from 100,000).
     #[arg(long, default_value_t = 50)]
-    episodes: u64,
+    pub(super) episodes: u64,
     /// Closed-loop episodes for each of the last 5 checkpoints (the same first seeds).
     #[arg(long, default_value_t = 20)]
-    checkpoint_episodes: u64,
+    pub(super) checkpoint_episodes: u64,
     /// Held-out demonstrations for the offline errors (seeds from 200,000).
     #[arg(long, default_value_t = 5)]
-    heldout: u64,
+    pub(super) heldout: u64,
     /// With the semantic branch of this frozen 2-D encoder (`mobilenet_v2`): the run is
     /// `<runs>/<task>_<encoder>` and the model `<models>/<task>_<encoder>`, beside the geometric one.
     #[arg(long, value_name = "ENCODER")]
     semantic: Option<String>,
+    /// The control mode: `dense` trains the dense-control model, `<runs>/<task>_dense` and
+    /// `<models>/<task>_dense`.
+    #[arg(long, value_enum, default_value_t = ControlArg::Keyframe)]
+    control: ControlArg,
     #[command(flatten)]
-    backend: BackendArg,
+    pub(super) backend: BackendArg,
 }
 
 /// What `evaluate` reports of the shipped model and of the last 5 checkpoints.
@@ -56,12 +61,12 @@ struct ShippedEval {
     last_5_checkpoints: EvalReport,
 }
 
-fn sha256(path: &Path) -> anyhow::Result<String> {
+pub(super) fn sha256(path: &Path) -> anyhow::Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("{}", path.display()))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
-fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
+pub(super) fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
     std::fs::copy(from, to).with_context(|| format!("{} -> {}", from.display(), to.display()))?;
     Ok(())
 }
@@ -207,6 +212,12 @@ fn card(
 /// Runs `sgrv2 ship`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     crate::options::task(&args.task)?;
+    if args.control == ControlArg::Dense {
+        if args.semantic.is_some() {
+            anyhow::bail!("--control dense: dense control trains without the semantic branch");
+        }
+        return super::ship_dense::run(args);
+    }
     let name = match &args.semantic {
         Some(encoder) => {
             crate::options::semantic_encoder(encoder, None)?;
@@ -221,8 +232,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .with_semantic(args.semantic.clone());
         train::run(&train)?;
     }
-    let log = read_log(&run)?;
-    let wall = wall_seconds(&log);
+    let log: Vec<StepLog> = read_log(&run)?;
+    let wall = wall_seconds(log.iter().map(|l| l.seconds));
     let last = last_checkpoints(&run, 5)?;
     eprintln!("evaluating {} ...", run.display());
     let settings =

@@ -191,6 +191,39 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
     }
 }
 
+/// Demonstrations of a shipped dense model (seeds 0-19).
+// NOTE: keyframe models learn from 5 demonstrations, as the paper's RLBench runs do; dense control
+// learns one step from every frame and the paper trains it on hundreds of demonstrations
+// (ManiSkill2, MimicGen). 20 suite demonstrations are 600-1,500 frame pairs: reach_target's closed
+// loop went from 0 of 20 at 5 to 20 of 20 at 20 demonstrations (README, dense control).
+pub const SHIPPED_DENSE_DEMOS: u64 = 20;
+
+/// Optimizer steps of a suite task's shipped dense model (batch 8): the fixed-yaw reaching tasks
+/// fit their data in 2,000-3,000; the others get 6,000.
+// NOTE: the paper trains dense control 100,000 steps; these budgets fit a session here (about 1.4
+// steps/s with two runs side by side).
+pub fn shipped_dense_steps(task: &str) -> usize {
+    match task {
+        "reach_target" => 2000,
+        "push_button" => 3000,
+        _ => 6000,
+    }
+}
+
+/// The settings of the shipped dense models (`models/<task>_dense/`): `tiny` on
+/// [`SHIPPED_DENSE_DEMOS`] demonstrations, [`shipped_dense_steps`] of batch 8, the paper's dense
+/// recipe otherwise, a checkpoint every 25th of the run.
+pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
+    let steps = shipped_dense_steps(task);
+    Args {
+        control: ControlArg::Dense,
+        demos: SHIPPED_DENSE_DEMOS,
+        steps: Some(steps),
+        checkpoint_every: Some(steps / 25),
+        ..shipped(task, out, resume, backend)
+    }
+}
+
 impl Args {
     /// The same arguments with the semantic branch of `encoder` (`mobilenet_v2`, `clip`), or
     /// without one.
@@ -529,5 +562,25 @@ mod tests {
         assert_eq!(encoder, Some(SemanticEncoder::MobileNetV2 { layer: 3 }));
         let weights = config.semantic_weights.expect("the fetched weights by default");
         assert!(weights.ends_with("sgrv2/weights/mobilenet_v2-b0353104.pth"), "{weights:?}");
+    }
+
+    #[test]
+    fn the_shipped_dense_command_line_is_the_dense_recipe_on_twenty_demonstrations() {
+        let args = shipped_dense("push_button", "runs/x".into(), false, BackendArg::default());
+        let argv = args.argv();
+        assert_eq!(
+            argv.join(" "),
+            "train --control dense --task push_button --demos 20 --demo-seed 0 --preset tiny \
+             --steps 3000 --batch 8 --checkpoint-every 120 --seed 0 --out runs/x"
+        );
+        let parsed = Train::try_parse_from(
+            ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
+        )
+        .expect("the rendered command line parses")
+        .args;
+        let config = train_config(&parsed).expect("a dense configuration");
+        assert_eq!(config.policy.control, sgrv2::policy::Control::Dense);
+        assert_eq!((config.steps, config.batch, config.warmup), (3000, 8, 0));
+        assert_eq!(config.lr, TrainConfig::dense_paper(config.policy.clone()).lr);
     }
 }
