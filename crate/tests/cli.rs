@@ -429,10 +429,14 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
         assert_eq!(found[0].task.as_deref(), Some(name));
         let episode = sgrv2::data::import_episode(&files, &found[0]).unwrap();
         assert!(!sgrv2::data::discover_keyframes(&episode).is_empty(), "{name}");
-        // The task's semantic models ride beside its own, each copied whole.
+        // The task's semantic and dense-control models ride beside its own, each copied whole.
         for variant in task["variants"].as_array().unwrap() {
             let folder = variant["model"].as_str().unwrap();
-            assert_eq!(variant["semantic"], "mobilenet_v2", "{folder}");
+            match variant["control"].as_str().unwrap() {
+                "keyframe" => assert_eq!(variant["semantic"], "mobilenet_v2", "{folder}"),
+                "dense" => assert!(folder.ends_with("_dense/"), "{folder}"),
+                other => panic!("{folder}: control {other}"),
+            }
             assert!(variant["name"].as_str().unwrap().starts_with(&format!("{name}_")));
             let weights = std::fs::metadata(dir.join(folder).join("model.safetensors")).unwrap();
             assert_eq!(weights.len(), variant["modelBytes"].as_u64().unwrap());
@@ -441,6 +445,7 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
     let variants: Vec<&str> = tasks
         .iter()
         .flat_map(|t| t["variants"].as_array().unwrap())
+        .filter(|v| v["control"] == "keyframe")
         .map(|v| v["name"].as_str().unwrap())
         .collect();
     assert_eq!(

@@ -13,6 +13,9 @@ export function createApi() {
     lastPredictionData: null,
     lastError: null,
     lastEvaluation: null,
+    lastDenseStep: null,
+    lastDenseStepData: null,
+    lastRun: null,
     firstPredictionMs: null,
     bootMs: {},
   };

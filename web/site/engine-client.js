@@ -93,7 +93,17 @@ export class EngineClient {
     return this.request({ simStep: { model } });
   }
 
-  // Request::EvalOffline -> OfflineRecord.
+  // Request::DenseReset -> DenseStartRecord (dense control's closed loop).
+  denseReset(task, seed, palette = 'training') {
+    return this.request({ denseReset: { task, seed, palette } });
+  }
+
+  // Request::DenseStep -> DenseStepRecord; model: a dense-control model.
+  denseStep(model) {
+    return this.request({ denseStep: { model } });
+  }
+
+  // Request::EvalOffline -> OfflineRecord (keyframe models).
   evalOffline(model, episode) {
     return this.request({ evalOffline: { model, episode } });
   }

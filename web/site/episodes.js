@@ -1,7 +1,8 @@
 // The task / episode / timeline controller: what the view shows — a task's sample episode, a dropped
 // episode or a dropped scan — with its keyframe timeline and the prediction of each entry (cached per
 // backend, model and episode); switching the task, its model or the backend; the benchmark. Only the latest
-// request draws: a slow reply to an earlier click never overwrites a later one.
+// request draws: a slow reply to an earlier click never overwrites a later one. A dense-control model
+// predicts no keyframes: with one selected the timeline says so, and it acts in the closed loop.
 import { $ } from './dom.js';
 import { withBytes } from './drop.js';
 import { showPrediction } from './prediction.js';
@@ -45,7 +46,20 @@ export class Episodes {
     return this.cache.get(key);
   }
 
+  // Whether the selected model is a dense-control one.
+  denseSelected() {
+    const { api, tasks } = this.page;
+    return api.task !== null && tasks.isDense(api.task, api.model);
+  }
+
   renderTimeline() {
+    if (this.denseSelected()) {
+      $('timeline').replaceChildren(Object.assign(document.createElement('span'), {
+        className: 'muted',
+        textContent: `${this.page.api.model} is a dense-control model: it predicts no keyframes, it acts one step at a time — reset and run it in the closed-loop panel.`,
+      }));
+      return;
+    }
     $('timeline').replaceChildren(...this.entries.map((frame, i) => {
       const button = document.createElement('button');
       button.type = 'button';
@@ -106,7 +120,8 @@ export class Episodes {
   // Predicts what is shown again (the episode's current entry, or the scan) with the selected model
   // on the active backend, and draws it if `token` is still the latest.
   async redrawShown(token) {
-    if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
+    if (this.denseSelected()) this.renderTimeline();
+    else if (this.episodeId) this.drawIfLatest(token, await this.predictEntry(this.index));
     else if (this.scanShown) this.drawIfLatest(token, await this.page.engine.predictScan(this.page.api.model));
     this.renderTimeline();
   }
@@ -134,6 +149,7 @@ export class Episodes {
         throw error;
       }
       this.useTask(task);
+      this.colourModeFor(task);
       this.showEpisode(info, `sample episode (seed ${tasks.entry(task).episodeSeed})`);
       this.drawIfLatest(token, await this.predictEntry(0));
       return api.lastPrediction;
@@ -152,9 +168,22 @@ export class Episodes {
         $('model-select').value = api.model;
       }
       this.useTask(api.task, name);
+      this.colourModeFor(name);
       await this.redrawShown(token);
       return api.lastPrediction;
     });
+  }
+
+  // A dense model's points are coloured by its direction weights, a keyframe model's by its heads':
+  // the colour mode follows when it named the other kind's weights.
+  colourModeFor(name) {
+    const { api, tasks, view } = this.page;
+    const dense = tasks.isDense(api.task, name);
+    const mode = $('color-mode').value;
+    const swap = dense ? ['translation', 'rotation', 'gripper', 'collision'].includes(mode) && 'direction' : mode === 'direction' && 'translation';
+    if (!swap) return;
+    $('color-mode').value = swap;
+    view.setColorMode(swap);
   }
 
   // backend: 'auto' | 'webgpu' | 'cpu'; what is shown is predicted again on it.

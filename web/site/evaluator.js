@@ -1,7 +1,9 @@
 // The evaluator: a model (or all, every task's own and its variants) over its task's sample episode (offline errors, an `OfflineRecord`
 // of web/src/protocol.rs) and over N fresh closed-loop seeds of its task (from the manifest's
 // `evalSeedOffset`, the seeds `sgrv2 eval` uses; an `EpisodeOutcome` each), with a progress bar, a
-// table in the paper's style, a chart, and JSON / CSV downloads.
+// table in the paper's style, a chart, and JSON / CSV downloads. A dense-control model runs the
+// dense closed loop on the same seeds; its offline errors are not computed here (the sample
+// episode's keyframe errors are keyframe-only), and its row says so.
 import { $ } from './dom.js';
 import { showProgress } from './fetch.js';
 
@@ -36,16 +38,21 @@ export class Evaluator {
     const selected = which === 'all' ? tasks.allModels() : [{ task: api.task, model: api.model }];
     return status.action(async () => {
       const progress = $('eval-progress');
-      const total = selected.length * (seeds + 1);
+      const offlineOf = ({ task, model }) => !tasks.isDense(task, model);
+      const total = selected.length * seeds + selected.filter(offlineOf).length;
       let done = 0;
       const rows = [];
       const started = performance.now();
       for (const { task, model } of selected) {
         showProgress(progress, done, total, `${model}: loading`);
         const sample = await tasks.ensureModel(task, model);
-        showProgress(progress, done, total, `${model}: offline errors on the sample episode`);
-        const offline = await this.page.engine.evalOffline(model, sample.id);
-        done += 1;
+        const dense = !offlineOf({ task, model });
+        let offline = { overall: null, perKeyframe: [] };
+        if (!dense) {
+          showProgress(progress, done, total, `${model}: offline errors on the sample episode`);
+          offline = await this.page.engine.evalOffline(model, sample.id);
+          done += 1;
+        }
         const episodes = [];
         for (let k = 0; k < seeds; k++) {
           showProgress(progress, done, total, `${model}: closed-loop seed ${firstSeed + k} (${k + 1} of ${seeds})`);
@@ -53,7 +60,7 @@ export class Evaluator {
           done += 1;
         }
         const successes = episodes.filter((e) => e.success).length;
-        rows.push({ task, model, successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
+        rows.push({ task, model, control: dense ? 'dense' : 'keyframe', successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
       }
       showProgress(progress, total, total, `done in ${((performance.now() - started) / 1000).toFixed(1)} s`);
       this.results = {
@@ -82,8 +89,10 @@ export class Evaluator {
     for (const row of r.tasks) {
       const tr = document.createElement('tr');
       const o = row.offline;
-      for (const cell of [row.model, (row.successRate * 100).toFixed(0), `${(o.positionErrorM * 100).toFixed(1)} cm`,
-        `${o.rotationErrorDeg.toFixed(1)}°`, `${(o.gripperAccuracy * 100).toFixed(0)} %`, `${(o.collisionAccuracy * 100).toFixed(0)} %`]) {
+      const offline = o
+        ? [`${(o.positionErrorM * 100).toFixed(1)} cm`, `${o.rotationErrorDeg.toFixed(1)}°`, `${(o.gripperAccuracy * 100).toFixed(0)} %`, `${(o.collisionAccuracy * 100).toFixed(0)} %`]
+        : ['dense control: closed loop only', '', '', ''];
+      for (const cell of [row.model, (row.successRate * 100).toFixed(0), ...offline]) {
         tr.append(Object.assign(document.createElement('td'), { textContent: cell }));
       }
       table.append(tr);
@@ -95,7 +104,7 @@ export class Evaluator {
     }
     table.append(avg);
     const caption = document.createElement('caption');
-    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per model (from ${r.firstSeed}, ${r.colours} distractor colours); offline errors on the sample episode; ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
+    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per model (from ${r.firstSeed}, ${r.colours} distractor colours); offline errors on the sample episode (keyframe models); ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
     table.prepend(caption);
     $('eval-results').replaceChildren(table, this.chart());
     $('eval-downloads').hidden = false;
@@ -123,12 +132,12 @@ export class Evaluator {
     if (kind === 'json') {
       text = JSON.stringify(this.results, null, 2);
     } else {
-      const lines = ['task,model,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
+      const lines = ['task,model,control,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
       for (const r of this.results.tasks) {
-        const o = r.offline;
-        lines.push([r.task, r.model, r.successRate, r.seeds.length, o.positionErrorM, o.rotationErrorDeg, o.gripperAccuracy, o.collisionAccuracy].join(','));
+        const o = r.offline ?? {};
+        lines.push([r.task, r.model, r.control, r.successRate, r.seeds.length, o.positionErrorM ?? '', o.rotationErrorDeg ?? '', o.gripperAccuracy ?? '', o.collisionAccuracy ?? ''].join(','));
       }
-      lines.push(`average,,${this.results.average},,,,,`);
+      lines.push(`average,,,${this.results.average},,,,,`);
       text = `${lines.join('\n')}\n`;
     }
     const blob = new Blob([text], { type: kind === 'json' ? 'application/json' : 'text/csv' });

@@ -1,5 +1,5 @@
 // The text panels beside the view, from a `PredictionRecord`: the prediction against the truth with
-// its errors, and the time of every stage.
+// its errors, and the time of every stage; and from a dense step's `DenseStepRecord`, its action.
 const fmt = (values, digits = 3) => values.map((v) => v.toFixed(digits)).join(', ');
 
 function row(label, ...cells) {
@@ -48,6 +48,23 @@ export function predictionCard(p) {
   }
   const caption = document.createElement('caption');
   caption.textContent = `${p.source} — model ${p.model} on ${p.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${p.points} points`;
+  table.prepend(caption);
+  return table;
+}
+
+export function denseCard(d) {
+  const table = document.createElement('table');
+  const a = d.action;
+  table.append(
+    row('step', `${(a.stepM * 100).toFixed(2)} cm, direction (${fmt(d.direction, 2)}) in the world`),
+    row('turn', `${a.turnDeg.toFixed(2)}°`),
+    row('gripper after it', a.gripperOpen ? 'open' : 'closed'),
+    row('gripper at', fmt(d.gripper.position)),
+    row('outcome', d.result.blocked ? `blocked: ${d.result.blocked}` : (d.result.done ? (d.result.success ? 'success' : 'step limit') : 'going on')),
+    row('network', `${d.networkMs.toFixed(1)} ms`),
+  );
+  const caption = document.createElement('caption');
+  caption.textContent = `${d.task} seed ${d.seed}: dense step ${d.result.steps} — model ${d.model} on ${d.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${d.points} points`;
   table.prepend(caption);
   return table;
 }

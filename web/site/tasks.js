@@ -1,7 +1,7 @@
 // The site's tasks (manifest.json, typed in crate/src/site/manifest.rs): each task's shipped model
 // and sample episode, fetched with a progress bar and loaded into the engine once (and again after
 // the worker is restarted), and the task's other models (its `variants`: those with a semantic
-// branch), fetched when first chosen.
+// branch, and dense-control ones, `control: 'dense'`), fetched when first chosen.
 import { $ } from './dom.js';
 import { fetchBytes, showProgress } from './fetch.js';
 
@@ -33,17 +33,26 @@ export class Tasks {
     return entry;
   }
 
-  // The models of `task`, its own first: `{name, label, model, modelBytes}` (`model` the folder).
+  // The models of `task`, its own first: `{name, label, model, modelBytes, control}` (`model` the
+  // folder, `control` 'keyframe' or 'dense').
   models(task) {
     const entry = this.entry(task);
-    const own = { name: task, label: `${entry.network}, geometric (${percent(entry.shippedSuccess)})`, model: entry.model, modelBytes: entry.modelBytes };
+    const own = { name: task, label: `${entry.network}, geometric (${percent(entry.shippedSuccess)})`, model: entry.model, modelBytes: entry.modelBytes, control: 'keyframe' };
     const variants = (entry.variants ?? []).map((v) => ({
       name: v.name,
-      label: `${v.network} + ${v.semantic ?? 'no'} semantic branch (${percent(v.shippedSuccess)})`,
+      label: v.control === 'dense'
+        ? `${v.network}, dense control: step by step in the closed loop (${percent(v.shippedSuccess)})`
+        : `${v.network} + ${v.semantic ?? 'no'} semantic branch (${percent(v.shippedSuccess)})`,
       model: v.model,
       modelBytes: v.modelBytes,
+      control: v.control ?? 'keyframe',
     }));
-    return [own, ...variants, ...this.dropped];
+    return [own, ...variants, ...this.dropped.map((m) => ({ ...m, control: 'keyframe' }))];
+  }
+
+  // Whether `task`'s model `name` is a dense-control one.
+  isDense(task, name) {
+    return this.models(task).some((m) => m.name === name && m.control === 'dense');
   }
 
   // A dropped checkpoint loaded into the engine as model `name`, offered from now on.

@@ -1,9 +1,15 @@
 // The 3-D view: the wasm Viewer on the canvas, pointer controls, the colour modes, the votes, the
-// fit toggle, the camera images, all read from a `PredictionRecord` (web/src/protocol.rs) as it is.
-// It redraws only when something changed.
+// fit toggle, the camera images, all read from a `PredictionRecord` (web/src/protocol.rs) as it is,
+// or from a dense step's `DenseStepRecord` (web/src/protocol/dense.rs): its points, the gripper
+// after the step, the gripper's path so far (the canvas's `data-path-points` says how many positions
+// are drawn) and the direction of motion as an arrow. It redraws only when something changed.
 import { Viewer, weightColors, viridisCss } from './pkg/sgrv2_web.js';
 
 const VOTES = 32;
+// The direction arrow's length (metres): longer than a step (3 cm at most), so that it reads.
+const ARROW_M = 0.1;
+const empty = { f32: new Float32Array(0), f64: new Float64Array(0), u8: new Uint8Array(0) };
+const pose = (g) => (g ? [...g.position, ...g.quaternion, g.gripperOpen ? 1 : 0] : []);
 
 export class View {
   constructor(canvas, camerasElement, bounds) {
@@ -84,12 +90,32 @@ export class View {
     const fit = prediction.fit;
     this.viewer.setFrame(new Float64Array(fit && !this.fitApplied ? fit.undoMatrix : []));
     this.viewer.setPoints(prediction.cloud.xyz, prediction.cloud.colors);
-    const pose = (a) => (a ? [...a.position, ...a.quaternion, a.gripperOpen ? 1 : 0] : []);
     this.viewer.setGrippers(new Float64Array(pose(prediction)), new Float64Array(pose(prediction.truth)));
     this.viewer.setBounds(new Float64Array(this.bounds.min), new Float64Array(this.bounds.max));
+    this.setPath(empty.f32);
+    this.viewer.setDirection(empty.f64, empty.f64, 0);
     this.applyColors();
     this.applyVotes();
     this.showCameras(prediction.cameras);
+  }
+
+  // A dense run's `DenseStartRecord` (no points yet) or `DenseStepRecord`.
+  showDense(record) {
+    this.prediction = record;
+    this.viewer.setFrame(empty.f64);
+    const { cloud } = record;
+    this.viewer.setPoints(cloud ? cloud.xyz : empty.f32, cloud ? cloud.colors : empty.u8);
+    this.viewer.setGrippers(new Float64Array(pose(record.gripper)), empty.f64);
+    this.viewer.setBounds(new Float64Array(this.bounds.min), new Float64Array(this.bounds.max));
+    this.setPath(record.path);
+    this.viewer.setDirection(new Float64Array(record.from ?? []), new Float64Array(record.direction ?? []), ARROW_M);
+    this.applyColors();
+    this.applyVotes();
+    this.showCameras(record.cameras);
+  }
+
+  setPath(xyz) {
+    this.canvas.dataset.pathPoints = this.viewer.setPath(xyz);
   }
 
   setColorMode(mode) {
@@ -104,7 +130,7 @@ export class View {
 
   setFitApplied(on) {
     this.fitApplied = on;
-    if (this.prediction) this.show(this.prediction);
+    if (this.prediction && !this.prediction.path) this.show(this.prediction);
   }
 
   // RGB, a head's weights (viridis, with the scale), or the semantic features' principal
@@ -114,9 +140,9 @@ export class View {
     const semantic = this.colorMode === 'semantic';
     document.getElementById('scale').hidden = this.colorMode === 'rgb' || semantic;
     const note = document.getElementById('semantic-note');
-    if (!p) return;
+    if (!p?.cloud) return;
     const { xyz, colors, weights } = p.cloud;
-    const hasSemantic = p.cloud.semantic.length === xyz.length;
+    const hasSemantic = p.cloud.semantic?.length === xyz.length;
     note.hidden = !semantic || hasSemantic;
     if (semantic) {
       this.viewer.setColors(hasSemantic ? p.cloud.semantic : colors);
@@ -130,13 +156,14 @@ export class View {
 
   applyVotes() {
     const p = this.prediction;
-    if (!p || !this.showVotes || p.cloud.targets.length !== p.cloud.xyz.length) {
+    if (!p?.cloud || !this.showVotes || p.cloud.targets.length !== p.cloud.xyz.length) {
       this.viewer.setVotes(new Float32Array(0));
       this.requestFrame();
       return;
     }
     const { xyz, targets, weights } = p.cloud;
-    const w = weights.translation;
+    // A keyframe model's translation votes, or a dense model's direction votes.
+    const w = weights.translation ?? weights.direction;
     const order = [...w.keys()].sort((a, b) => w[b] - w[a]).slice(0, VOTES);
     const segments = new Float32Array(order.length * 6);
     order.forEach((i, k) => {

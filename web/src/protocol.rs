@@ -7,7 +7,14 @@
 //! side is one method per operation in `site/engine-client.js`. Everything that crosses is
 //! camelCase. Big arrays (weights and episode bytes in, points, colours, weights, votes and camera
 //! images out) cross as typed arrays, passed as they are (`serde_wasm_bindgen::preserve`): one JS
-//! value per number took seconds per prediction.
+//! value per number took seconds per prediction. Dense control's replies are in [`dense`].
+
+mod dense;
+
+pub use dense::{
+    DeltaActionRecord, DenseCloudRecord, DenseStartRecord, DenseStepRecord, DenseWeights,
+    GripperRecord,
+};
 
 use crate::engine;
 use js_sys::{Float32Array, Uint8Array};
@@ -15,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use sgrv2::data::BoundsFit;
 use sgrv2::eval::{KeyframeError, KeyframeMetrics, OfflineReport};
 use sgrv2::geometry::SceneBounds;
-use sgrv2::policy::StageTimings;
+use sgrv2::policy::{Control, StageTimings};
 use sgrv2::sim::{Palette, StepResult};
 use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
@@ -97,16 +104,33 @@ pub enum Request {
         /// The model's name.
         model: String,
     },
-    /// Offline errors of a model on a loaded episode (every timeline entry against the
-    /// demonstration). Reply: [`OfflineRecord`].
+    /// Starts a dense-control closed-loop run of a suite task (one delta action per step, up to the
+    /// task's step limit). Reply: [`DenseStartRecord`].
+    DenseReset {
+        /// The suite task.
+        task: String,
+        /// The scene's seed.
+        seed: Seed,
+        /// The distractors' palette (`training`, the default, or `unseen`).
+        #[serde(default)]
+        palette: Palette,
+    },
+    /// One step of the dense run with a dense-control model: observe (front and wrist cameras),
+    /// act, execute the delta. Reply: [`DenseStepRecord`].
+    DenseStep {
+        /// The model's name.
+        model: String,
+    },
+    /// Offline errors of a keyframe model on a loaded episode (every timeline entry against the
+    /// demonstration; a dense model is refused, naming it). Reply: [`OfflineRecord`].
     EvalOffline {
         /// The model's name.
         model: String,
         /// The episode's id.
         episode: String,
     },
-    /// One closed-loop episode of a task at a seed, run to its end as `sgrv2 eval` runs it.
-    /// Reply: [`sgrv2::eval::EpisodeOutcome`] (`{seed, success, steps, blocked}`).
+    /// One closed-loop episode of a task at a seed, run to its end as `sgrv2 eval` runs it (the
+    /// keyframe or the dense closed loop, as the model's control mode says). Reply: [`sgrv2::eval::EpisodeOutcome`] (`{seed, success, steps, blocked}`).
     EvalClosedLoop {
         /// The model's name.
         model: String,
@@ -200,6 +224,8 @@ pub struct ModelInfo {
     pub backend: Backend,
     /// Tensors of the weights file the network does not use.
     pub unused_tensors: usize,
+    /// Its control mode (`keyframe` or `dense`), from its `config.json`.
+    pub control: Control,
 }
 
 /// A sample episode or a dropped one, as the timeline needs it.
@@ -536,6 +562,10 @@ pub async fn dispatch(request: JsValue) -> Result<JsValue, JsError> {
             reply(&engine::sim_reset(&task, seed.0, palette)?)
         }
         Request::SimStep { model } => reply(&engine::sim_step(&model).await?),
+        Request::DenseReset { task, seed, palette } => {
+            reply(&engine::dense_reset(&task, seed.0, palette)?)
+        }
+        Request::DenseStep { model } => reply(&engine::dense_step(&model).await?),
         Request::EvalOffline { model, episode } => {
             reply(&engine::eval_offline(&model, &episode).await?)
         }

@@ -2,7 +2,8 @@
 //! engine, sent requests through its one entry point as the page's worker sends them
 //! (`{<operation>: {<argument>: value}}` to `dispatch`), on the CPU backend loads a model and a zipped
 //! suite episode, predicts with everything the view draws, refuses bad input with a message naming
-//! it, and runs the closed loop; the viewer's colour scale spans its range.
+//! it, and runs the closed loop; a dense-control model steps the dense closed loop with everything
+//! the view draws; the viewer's colour scale spans its range.
 
 #![cfg(target_arch = "wasm32")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -12,7 +13,7 @@ use sgrv2::data::rlbench::writer::episode_files;
 use sgrv2::data::{FileMap, zip_file_map};
 use sgrv2::model::SgrV2Config;
 use sgrv2::model::weights::save_weights;
-use sgrv2::policy::{Policy, PolicyConfig};
+use sgrv2::policy::{DensePolicy, Policy, PolicyConfig};
 use sgrv2::sim::{demonstrate, task_by_name};
 use sgrv2_web::colormap::{viridis, weight_colors};
 use sgrv2_web::protocol::dispatch;
@@ -53,6 +54,17 @@ fn model_files() -> (String, Vec<u8>) {
     let config = PolicyConfig::new(SgrV2Config::tiny());
     let policy = Policy::new(config.clone(), &Device::flex()).unwrap();
     (serde_json::to_string(&config).unwrap(), save_weights(&policy.model).unwrap())
+}
+
+/// An untrained tiny dense-control policy's `config.json` text and weights.
+fn dense_model_files() -> (String, Vec<u8>) {
+    let config = PolicyConfig::dense(SgrV2Config::tiny());
+    let policy = DensePolicy::new(config.clone(), &Device::flex()).unwrap();
+    (serde_json::to_string(&config).unwrap(), policy.weights().unwrap())
+}
+
+fn floats(value: &JsValue, path: &str) -> Vec<f32> {
+    js_sys::Float32Array::from(get(value, path)).to_vec()
 }
 
 /// A suite demonstration zipped in RLBench's layout, as `sgrv2 site` bundles it.
@@ -170,6 +182,47 @@ async fn a_closed_loop_run_ends_within_25_steps() {
         [("task", "reach_target".into()), ("seed", 100_000.into()), ("palette", "unseen".into())];
     let other = call("simReset", &unseen).await.unwrap();
     assert_eq!(length(&other, "cameras"), 4);
+}
+
+#[wasm_bindgen_test]
+async fn a_dense_model_steps_the_dense_closed_loop_with_what_the_view_draws() {
+    ready_engine().await;
+    let (config, weights) = dense_model_files();
+    let model =
+        [("name", "dense".into()), ("configJson", config.into()), ("weights", bytes(&weights))];
+    let info = call("loadModel", &model).await.unwrap();
+    assert_eq!(get(&info, "control").as_string().unwrap(), "dense");
+    assert_eq!(get(&info, "points").as_f64().unwrap(), 1200.0);
+    let reset = [("task", "reach_target".into()), ("seed", 100_000.into())];
+    let start = call("denseReset", &reset).await.unwrap();
+    assert_eq!(length(&start, "cameras"), 2, "the front and wrist cameras");
+    assert_eq!(get(&start, "stepLimit").as_f64().unwrap(), 80.0);
+    assert_eq!(length(&start, "path"), 3, "the path starts at the gripper");
+    let step = call("denseStep", &[("model", "dense".into())]).await.unwrap();
+    let points = get(&step, "points").as_f64().unwrap() as u32;
+    assert!(points > 100 && points <= 1200, "{points} points");
+    assert_eq!(length(&step, "cloud.xyz"), 3 * points);
+    assert_eq!(length(&step, "cloud.colors"), 3 * points);
+    assert_eq!(length(&step, "cloud.targets"), 3 * points);
+    let weights = floats(&step, "cloud.weights.direction");
+    assert_eq!(weights.len() as u32, points);
+    let total: f32 = weights.iter().sum();
+    assert!((total - 1.0).abs() < 1e-3, "the direction weights sum to {total}");
+    assert_eq!(get(&step, "result.steps").as_f64().unwrap(), 1.0);
+    assert_eq!(length(&step, "cameras"), 2);
+    // The path: the start, then the gripper after the step.
+    let path = floats(&step, "path");
+    assert_eq!(path.len(), 6);
+    assert_eq!(&path[..3], &floats(&start, "path")[..]);
+    for axis in 0..3 {
+        let after = get(&step, &format!("gripper.position.{axis}")).as_f64().unwrap();
+        assert!((path[3 + axis] as f64 - after).abs() < 1e-5, "axis {axis}");
+    }
+    // Each control mode refuses the other's requests, naming the model.
+    let error = call("simStep", &[("model", "dense".into())]).await.unwrap_err();
+    assert!(error.contains("`dense` is a dense-control model"), "{error}");
+    let error = call("denseStep", &[("model", "tiny".into())]).await.unwrap_err();
+    assert!(error.contains("`tiny` is a keyframe model"), "{error}");
 }
 
 #[wasm_bindgen_test]

@@ -2,7 +2,8 @@
 // checks what a user sees — the first prediction drawn (canvas pixels), colour modes and keyframes,
 // a dropped PLY (outside the workspace: fitted), a real RLBench episode zipped at test time from
 // ../shared/rlbench, a garbage file's error and recovery, the closed loop and the evaluator, no
-// request leaving the site — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
+// request leaving the site, a dense-control model's closed loop played to its end with the gripper's
+// path drawn — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
 // within 1e-3 and `auto` passing over a software adapter for the CPU. Screenshots and the measured figures go to web/e2e-output/.
 //
 //   node --test web/tests/e2e.mjs        (after scripts/build-site.sh)
@@ -233,7 +234,8 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     figures.cpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
 
     // The task's semantic model, chosen in the model selector: it predicts on the same keyframe.
-    assert.equal(await page.locator('#model-select option').count(), 2, 'push_button and its semantic model');
+    const offered = await page.locator('#model-select option').evaluateAll((options) => options.map((o) => o.value));
+    assert.ok(offered.includes('push_button') && offered.includes('push_button_mobilenet_v2'), `push_button and its semantic model: ${offered}`);
     await page.selectOption('#model-select', 'push_button_mobilenet_v2');
     await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.model === 'push_button_mobilenet_v2', null, { timeout: 120000 });
     const semantic = await page.evaluate(() => window.sgrv2.lastPrediction);
@@ -272,6 +274,82 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
     assert.deepEqual(outside, [], 'no request leaves the site');
     assert.deepEqual(errors.filter((e) => !e.includes('garbage.bin')), [], 'no other console errors');
+  } finally {
+    await browser.close();
+  }
+});
+
+test('a dense-control model: chosen beside the keyframe ones, its closed loop played to the end with the path drawn, and evaluated', async () => {
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: ARGS });
+  try {
+    const { page, requests, errors } = await open(browser, 'backend=cpu&task=reach_target');
+    const offered = await page.locator('#model-select option').evaluateAll((options) => options.map((o) => o.value));
+    assert.ok(offered.includes('reach_target') && offered.includes('reach_target_dense'), `reach_target's models: ${offered}`);
+    await page.selectOption('#model-select', 'reach_target_dense');
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.model === 'reach_target_dense', null, { timeout: 60000 });
+    assert.match(await page.locator('#timeline').textContent(), /dense-control model/, 'the timeline says a dense model predicts no keyframes');
+    await page.selectOption('#color-mode', 'direction');
+    // A keyframe prediction asked of it is refused, naming it; the page stays as it is.
+    const refused = await page.evaluate(() => window.sgrv2.selectKeyframe(0).then(() => 'accepted', (e) => e.message));
+    assert.match(refused, /reach_target_dense.*dense-control/, refused);
+    await page.check('#votes');
+
+    await page.click('#sim-reset');
+    await page.waitForFunction(() => !document.getElementById('sim-run').disabled);
+    assert.match(await page.locator('#sim-log li').first().textContent(), /dense control \(up to 80 steps\): reset/);
+    assert.equal(await page.locator('#view').getAttribute('data-path-points'), '1', 'the path starts at the gripper');
+    const started = Date.now();
+    await page.click('#sim-run');
+    await page.waitForFunction(() => document.querySelector('#sim-log li').nextElementSibling, null, { timeout: 60000 });
+    figures.denseFirstStepMs = Date.now() - started;
+    await page.waitForFunction(() => document.querySelector('#sim-log .success, #sim-log .failure'), null, { timeout: 300000 });
+    await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastRun);
+    figures.denseRolloutWallMs = Date.now() - started;
+    const run = await page.evaluate(() => window.sgrv2.lastRun);
+    const last = await page.evaluate(() => window.sgrv2.lastDenseStep);
+    figures.denseRollout = `${await page.locator('#sim-log li').last().textContent()} (${run.wallMs} ms in the page)`;
+    figures.denseStepNetworkMs = Math.round(last.networkMs);
+    assert.ok(run.dense && run.steps > 1, `the dense run took ${run.steps} steps`);
+    assert.equal(last.result.steps, run.steps);
+    assert.ok(last.result.done, 'the run ended');
+    assert.equal(await page.locator('#sim-log li').count(), run.steps + 2, 'a reset line, a line per step, the end line');
+    assert.equal(Number(await page.locator('#view').getAttribute('data-path-points')), run.steps + 1, 'the path: the start and every step');
+    const sizes = await page.evaluate(() => {
+      const { cloud } = window.sgrv2.lastDenseStepData;
+      return { points: cloud.xyz.length / 3, weights: cloud.weights.direction.length, targets: cloud.targets.length / 3 };
+    });
+    assert.deepEqual(sizes, { points: last.points, weights: last.points, targets: last.points });
+    await nextFrame(page);
+    const withPath = await canvasStats(page);
+    assert.ok(withPath.drawn > 0.02 && withPath.colours > 20, `the view looks blank: ${JSON.stringify(withPath)}`);
+    await page.screenshot({ path: join(out, 'page-dense.png') });
+    await page.uncheck('#votes');
+    await nextFrame(page);
+    const withoutVotes = await canvasStats(page);
+    assert.notEqual(withoutVotes.hash, withPath.hash, 'the votes were drawn');
+    await page.selectOption('#color-mode', 'rgb');
+    await nextFrame(page);
+    assert.notEqual((await canvasStats(page)).hash, withoutVotes.hash, 'the direction weights coloured the points');
+
+    // The evaluator runs the dense closed loop; its offline errors are said to be keyframe-only.
+    const evaluation = await page.evaluate(() => window.sgrv2.evaluate({ models: 'selected', seeds: 1 }));
+    const row = evaluation.tasks[0];
+    assert.equal(row.control, 'dense');
+    assert.equal(row.episodes.length, 1);
+    assert.equal(row.offline, null);
+    figures.denseEvaluatorSeed100000 = row.episodes[0];
+    assert.match(await page.locator('#eval-results table').textContent(), /dense control: closed loop only/);
+
+    // Back to the keyframe model: it predicts on the sample episode again, the path is gone; the
+    // colour mode that named the dense weights names the translation head's.
+    await page.selectOption('#color-mode', 'direction');
+    await page.evaluate(() => window.sgrv2.selectModel('reach_target'));
+    assert.equal(await page.locator('#color-mode').inputValue(), 'translation');
+    assert.equal(await page.evaluate(() => window.sgrv2.lastPrediction.model), 'reach_target');
+    assert.equal(await page.locator('#view').getAttribute('data-path-points'), '0');
+    const outside = requests.map((r) => r.url()).filter((u) => !u.startsWith(origin) && !u.startsWith('blob:') && !u.startsWith('data:'));
+    assert.deepEqual(outside, [], 'no request leaves the site');
+    assert.deepEqual(errors.filter((e) => !e.includes('reach_target_dense` is a dense-control model')), [], 'no other console errors');
   } finally {
     await browser.close();
   }

@@ -1,16 +1,20 @@
 //! A dense-control policy: its model folder (`config.json` with `"control": "dense"`, and
 //! `model.safetensors`), and one [`DeltaAction`] from an observation, with the per-point data
-//! behind it for the viewer (the cloud, the direction weights, each point's target).
+//! behind it for the viewer (the cloud, the direction weights, each point's target). As the keyframe
+//! [`super::Policy`], one core reads the network back asynchronously ([`DensePolicy::act_async`], as
+//! WebGPU in the browser requires) and the synchronous call drives it to its end ([`read_sync`]).
 
 use super::config::{Control, PolicyConfig};
 use super::dense_input::{ROTATION_UNIT_RADIANS, dense_points, from_end_effector};
+use super::predict::read_sync;
 use super::prediction::PolicyError;
 use crate::data::{
     DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, Observation, PointCloud,
 };
-use crate::model::weights::{load_dense_weights, save_dense_weights};
+use crate::model::weights::{LoadReport, load_dense_weights, save_dense_weights};
 use crate::model::{ModelError, NetworkInput, SgrV2Dense};
 use burn::prelude::*;
+use web_time::Instant;
 
 /// One step's action and what the network saw and said per point.
 #[derive(Clone, Debug)]
@@ -24,6 +28,8 @@ pub struct DensePrediction {
     /// Each point's target `p_i + Δp_i`, back in the world frame (metres): its vote for where the
     /// gripper heads.
     pub targets: Vec<[f64; 3]>,
+    /// The network's time (ms), until its outputs were read back.
+    pub network_ms: f64,
 }
 
 /// A dense-control network with its preprocessing.
@@ -32,11 +38,15 @@ pub struct DensePolicy {
     pub model: SgrV2Dense,
     /// Its configuration (`control` is dense).
     pub config: PolicyConfig,
+    /// What loading the weights reported (tensors the network did not use), when loaded from a file.
+    pub load_report: Option<LoadReport>,
     device: Device,
 }
 
-fn floats(t: Tensor<2>) -> Result<Vec<f32>, PolicyError> {
-    t.into_data().try_to_vec::<f32>().map_err(|e| PolicyError::Readback(format!("{e:?}")))
+/// A tensor's values, read back without blocking.
+async fn floats<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, PolicyError> {
+    let data = t.into_data_async().await.map_err(|e| PolicyError::Readback(format!("{e:?}")))?;
+    data.try_into_vec_as::<f32>().map_err(|e| PolicyError::Readback(format!("{e:?}")))
 }
 
 impl DensePolicy {
@@ -44,7 +54,8 @@ impl DensePolicy {
     pub fn new(config: PolicyConfig, device: &Device) -> Result<Self, ModelError> {
         config.validate()?;
         config.require_control(Control::Dense)?;
-        Ok(Self { model: config.network.init_dense(device)?, config, device: device.clone() })
+        let model = config.network.init_dense(device)?;
+        Ok(Self { model, config, load_report: None, device: device.clone() })
     }
 
     /// From a model folder's `config.json` text and `model.safetensors` bytes; `origin` names the
@@ -61,7 +72,8 @@ impl DensePolicy {
         })?;
         let mut policy = Self::new(config, device)
             .map_err(|e| ModelError::Weights { file: config_file, reason: e.to_string() })?;
-        load_dense_weights(&mut policy.model, weights, &format!("{origin}/model.safetensors"))?;
+        let file = format!("{origin}/model.safetensors");
+        policy.load_report = Some(load_dense_weights(&mut policy.model, weights, &file)?);
         Ok(policy)
     }
 
@@ -77,8 +89,13 @@ impl DensePolicy {
         save_dense_weights(&self.model)
     }
 
-    /// The next step's action from `obs` (synchronous reads: the CPU backend).
+    /// The next step's action from `obs` (synchronous reads: the CPU backend, or native wgpu).
     pub fn act(&self, obs: &Observation) -> Result<DensePrediction, PolicyError> {
+        read_sync(self.act_async(obs))
+    }
+
+    /// [`DensePolicy::act`] with asynchronous reads, as WebGPU in the browser requires.
+    pub async fn act_async(&self, obs: &Observation) -> Result<DensePrediction, PolicyError> {
         let config = &self.config;
         let points = dense_points(obs, &DENSE_CAMERAS, &config.bounds, &config.sampling)?;
         let input = NetworkInput::from_arrays(
@@ -90,11 +107,14 @@ impl DensePolicy {
             None,
             &self.device,
         )?;
+        let t = Instant::now();
         let out = self.model.forward(&input);
-        let direction = floats(out.direction)?;
-        let magnitude = floats(out.magnitude)?[0].max(0.0) as f64;
-        let rotation = floats(out.rotation)?;
-        let open = floats(out.open_probs)?;
+        let direction = floats(out.direction).await?;
+        let magnitude =
+            floats(out.magnitude).await?.first().copied().unwrap_or(0.0).max(0.0) as f64;
+        let rotation = floats(out.rotation).await?;
+        let open = floats(out.open_probs).await?;
+        let point_weights = floats(out.weights_direction).await?;
         let length = direction.iter().map(|c| c * c).sum::<f32>().sqrt().max(1e-9) as f64;
         let metres = magnitude.min(1.0) * MAX_STEP_METRES;
         let action = DeltaAction {
@@ -103,15 +123,16 @@ impl DensePolicy {
             gripper_open: open[1] > 0.5,
         }
         .clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);
-        let [_, n, _] = out.point_targets.dims();
-        let targets = floats(out.point_targets.reshape([n, 3]))?;
+        let targets = floats(out.point_targets).await?;
+        let network_ms = t.elapsed().as_secs_f64() * 1e3;
         let gripper = obs.gripper_pose;
         Ok(DensePrediction {
             action,
             cloud: points.cloud,
-            weights: floats(out.weights_direction)?,
+            weights: point_weights,
+            network_ms,
             targets: targets
-                .chunks(3)
+                .chunks_exact(3)
                 .map(|t| from_end_effector(&gripper, [t[0] as f64, t[1] as f64, t[2] as f64]))
                 .collect(),
         })

@@ -1,8 +1,8 @@
 //! Writes the site's data folder: `models/<task>/` (each shipped model's `config.json` and
-//! `model.safetensors`, and those of the task's other models, `models/<task>_<encoder>/`, with a
-//! semantic branch), `episodes/<task>.zip` (the suite's expert at a held-out seed, as a zip of
-//! RLBench's episode layout, which the page reads with the same importer as a dropped zip), and
-//! `manifest.json`.
+//! `model.safetensors`, and those of the task's other models, `models/<task>_<suffix>/`: with a
+//! semantic branch, or dense-control ones, each with its control mode), `episodes/<task>.zip` (the
+//! suite's expert at a held-out seed, as a zip of RLBench's layout, which the page reads with the
+//! same importer as a dropped zip), and `manifest.json`.
 
 use super::manifest::{SiteManifest, SiteModel, SiteTask};
 use crate::data::rlbench::VariationFolder;
@@ -55,10 +55,12 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), SiteError> {
     std::fs::write(path, bytes).map_err(|e| fail(path, "write", e))
 }
 
-/// The shipped closed-loop success of a model folder, from its `eval.json`.
+/// The shipped closed-loop success of a model folder, from its `eval.json`: `ship`'s report
+/// (`{"model": {"success_rate"}}`) or an evaluation report itself (`{"success_rate"}`).
 fn shipped_success(dir: &Path) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("eval.json")).ok()?;
-    serde_json::from_str::<serde_json::Value>(&text).ok()?["model"]["success_rate"].as_f64()
+    let report = serde_json::from_str::<serde_json::Value>(&text).ok()?;
+    report["model"]["success_rate"].as_f64().or_else(|| report["success_rate"].as_f64())
 }
 
 /// Copies the model folder `models/<name>/` to the site's `models/<name>/`: its parsed config, the
@@ -120,6 +122,7 @@ pub fn build_site(
             let (config, model, model_bytes) = copy_model(models, out, &name)?;
             log(&format!("{name}: model {:.2} MB", model_bytes as f64 / 1e6));
             variants.push(SiteModel {
+                control: config.control,
                 semantic: config.network.semantic_encoder.map(|e| e.name().to_string()),
                 network: config.network.name.clone(),
                 model,

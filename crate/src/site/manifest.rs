@@ -2,6 +2,7 @@
 //! crosses to JavaScript.
 
 use crate::geometry::SceneBounds;
+use crate::policy::Control;
 use serde::{Deserialize, Serialize};
 
 /// One task of the site: its model and its sample episode.
@@ -28,8 +29,9 @@ pub struct SiteTask {
     pub episode_seed: u64,
     /// The shipped model's closed-loop success (its `eval.json`), when it was evaluated.
     pub shipped_success: Option<f64>,
-    /// The task's other shipped models (`models/<task>_<encoder>/`: those with a semantic branch),
-    /// which the page offers beside the task's own.
+    /// The task's other shipped models (`models/<task>_<suffix>/`: those with a semantic branch,
+    /// `<task>_mobilenet_v2`, and dense-control ones, `<task>_dense`), which the page offers beside
+    /// the task's own.
     #[serde(default)]
     pub variants: Vec<SiteModel>,
 }
@@ -40,6 +42,11 @@ pub struct SiteTask {
 pub struct SiteModel {
     /// Its name: the folder's (`pick_and_lift_mobilenet_v2`), the name the page loads it under.
     pub name: String,
+    /// Its control mode (its `config.json`'s): a keyframe model predicts on the sample episode, a
+    /// dense one acts step by step in the page's dense closed loop (manifests written before dense
+    /// control read as keyframe).
+    #[serde(default)]
+    pub control: Control,
     /// The 2-D encoder of its semantic branch (`mobilenet_v2`), `None` without one.
     pub semantic: Option<String>,
     /// The network preset's name.

@@ -1,6 +1,7 @@
 //! The policy engine the page's Web Worker runs: one per worker, kept in a thread-local. It picks the
-//! device (WebGPU when the browser gives an adapter, else the CPU), holds the models, the loaded
-//! episodes, the dropped scan and the closed-loop run, and answers the page's requests
+//! device (WebGPU when the browser gives an adapter, else the CPU), holds the models (keyframe and
+//! dense-control ones), the loaded episodes, the dropped scan and the closed-loop runs (keyframe and
+//! dense), and answers the page's requests
 //! ([`crate::protocol`], which routes each to one function here). Every answer is a reply record of
 //! the protocol or a `JsError` whose message names what is wrong.
 //!
@@ -8,6 +9,8 @@
 //! the `Rc`s they need first, and a closed-loop step takes its episode out of the state meanwhile.
 
 mod backend;
+mod dense;
+mod dense_record;
 mod episodes;
 mod evaluate;
 mod models;
@@ -16,6 +19,7 @@ mod scans;
 mod sim;
 
 pub use backend::{init_backend, set_backend};
+pub use dense::{dense_reset, dense_step};
 pub use episodes::{load_episode_zip, predict_keyframe};
 pub use evaluate::{eval_closed_loop, eval_offline};
 pub use models::{load_model, preset_config};
@@ -24,10 +28,11 @@ pub use sim::{sim_reset, sim_step};
 
 use crate::protocol::Backend;
 use backend::Backends;
+use dense::DenseRun;
 use episodes::LoadedEpisode;
+use models::AnyPolicy;
 use scans::LoadedScan;
 use sgrv2::eval::ClosedLoopEpisode;
-use sgrv2::policy::Policy;
 use sgrv2::sim::{Task, task_by_name};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -38,7 +43,7 @@ use wasm_bindgen::JsError;
 struct State {
     backends: Backends,
     /// Models by `(name, backend)`.
-    models: HashMap<(String, Backend), Rc<Policy>>,
+    models: HashMap<(String, Backend), AnyPolicy>,
     /// The weights and config of every model loaded, to rebuild it on the other backend.
     model_files: HashMap<String, Rc<(String, Vec<u8>)>>,
     episodes: HashMap<String, Rc<LoadedEpisode>>,
@@ -49,6 +54,10 @@ struct State {
     sim: Option<ClosedLoopEpisode>,
     /// Closed-loop resets so far: a step puts its episode back only if no reset came meanwhile.
     sim_resets: u64,
+    /// The dense closed-loop run (out of the state while one of its steps runs).
+    dense: Option<DenseRun>,
+    /// Dense resets so far, as `sim_resets`.
+    dense_resets: u64,
 }
 
 thread_local! {

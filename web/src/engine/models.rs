@@ -1,14 +1,63 @@
 //! The models the page loaded (a model folder's `config.json` text and `model.safetensors` bytes,
 //! fetched by the page, or a dropped PyTorch checkpoint with a preset's config), built on the active
-//! backend when first used there.
+//! backend when first used there: a keyframe [`Policy`] or a [`DensePolicy`], as the config's
+//! `control` says ([`AnyPolicy::from_files`], the one place that reads it).
 
 use super::{State, js_error, with_state};
 use crate::protocol::{Backend, ModelInfo};
 use burn::module::Module;
+use burn::prelude::Device;
 use sgrv2::model::SgrV2Config;
-use sgrv2::policy::{Policy, PolicyConfig};
+use sgrv2::policy::{Control, DensePolicy, Policy, PolicyConfig};
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
+
+/// A loaded model of either control mode.
+#[derive(Clone)]
+pub enum AnyPolicy {
+    /// A keyframe policy: predictions on episodes and scans, the keyframe closed loop.
+    Keyframe(Rc<Policy>),
+    /// A dense-control policy: the dense closed loop.
+    Dense(Rc<DensePolicy>),
+}
+
+impl AnyPolicy {
+    /// The policy of a model folder's files on `device`, of the control mode its config names.
+    fn from_files(
+        config_json: &str,
+        weights: Vec<u8>,
+        name: &str,
+        device: &Device,
+    ) -> Result<Self, JsError> {
+        let origin = format!("models/{name}");
+        let config: PolicyConfig = serde_json::from_str(config_json)
+            .map_err(|e| JsError::new(&format!("{origin}/config.json: {e}")))?;
+        match config.control {
+            Control::Keyframe => Policy::from_bytes(config_json, weights, &origin, device)
+                .map(|p| Self::Keyframe(Rc::new(p))),
+            Control::Dense => DensePolicy::from_bytes(config_json, weights, &origin, device)
+                .map(|p| Self::Dense(Rc::new(p))),
+        }
+        .map_err(js_error)
+    }
+
+    /// What the page is told about it under `name`, built on `backend`.
+    fn info(&self, name: String, backend: Backend) -> ModelInfo {
+        let (config, parameters, report) = match self {
+            Self::Keyframe(p) => (&p.config, p.model.num_params(), &p.load_report),
+            Self::Dense(p) => (&p.config, p.model.num_params(), &p.load_report),
+        };
+        ModelInfo {
+            network: config.network.name.clone(),
+            points: config.network.num_points,
+            parameters,
+            backend,
+            unused_tensors: report.as_ref().map_or(0, |r| r.unexpected.len()),
+            control: config.control,
+            name,
+        }
+    }
+}
 
 /// Loads the model `name` from its `config.json` text and `model.safetensors` bytes onto the active
 /// backend, replacing one of the same name.
@@ -17,15 +66,8 @@ pub fn load_model(name: String, config_json: &str, weights: Vec<u8>) -> Result<M
         s.models.retain(|(n, _), _| *n != name);
         s.model_files.insert(name.clone(), Rc::new((config_json.into(), weights)));
     });
-    let (backend, policy) = with_state(|s| policy(s, &name))?;
-    Ok(ModelInfo {
-        network: policy.config.network.name.clone(),
-        points: policy.config.network.num_points,
-        parameters: policy.model.num_params(),
-        backend,
-        unused_tensors: policy.load_report.as_ref().map_or(0, |r| r.unexpected.len()),
-        name,
-    })
+    let (backend, policy) = with_state(|s| any_policy(s, &name))?;
+    Ok(policy.info(name, backend))
 }
 
 /// The `config.json` text of the network preset `preset` with the authors' bounds and sampling.
@@ -36,11 +78,11 @@ pub fn preset_config(preset: &str) -> Result<String, JsError> {
     serde_json::to_string(&PolicyConfig::new(network)).map_err(js_error)
 }
 
-/// A model with the backend it runs on.
+/// A keyframe model with the backend it runs on.
 pub type BackendPolicy = (Backend, Rc<Policy>);
 
 /// The model `name` on the active backend (built from its files on first use there).
-pub fn policy(s: &mut State, name: &str) -> Result<BackendPolicy, JsError> {
+pub fn any_policy(s: &mut State, name: &str) -> Result<(Backend, AnyPolicy), JsError> {
     let (backend, device) = s.backends.active();
     if let Some(p) = s.models.get(&(name.to_string(), backend)) {
         return Ok((backend, p.clone()));
@@ -50,9 +92,30 @@ pub fn policy(s: &mut State, name: &str) -> Result<BackendPolicy, JsError> {
             "model `{name}` is not loaded (load its config.json and weights first)"
         ))
     })?;
-    let policy = Policy::from_bytes(&files.0, files.1.clone(), &format!("models/{name}"), &device)
-        .map_err(js_error)?;
-    let policy = Rc::new(policy);
+    let policy = AnyPolicy::from_files(&files.0, files.1.clone(), name, &device)?;
     s.models.insert((name.to_string(), backend), policy.clone());
     Ok((backend, policy))
+}
+
+/// The keyframe model `name` on the active backend, or an error naming a dense one.
+pub fn policy(s: &mut State, name: &str) -> Result<BackendPolicy, JsError> {
+    match any_policy(s, name)? {
+        (backend, AnyPolicy::Keyframe(p)) => Ok((backend, p)),
+        (_, AnyPolicy::Dense(_)) => Err(JsError::new(&format!(
+            "model `{name}` is a dense-control model: it acts step by step in the dense closed \
+             loop; keyframe predictions (on an episode or a scan) and offline keyframe errors need \
+             a keyframe model"
+        ))),
+    }
+}
+
+/// The dense-control model `name` on the active backend, or an error naming a keyframe one.
+pub fn dense_policy(s: &mut State, name: &str) -> Result<(Backend, Rc<DensePolicy>), JsError> {
+    match any_policy(s, name)? {
+        (backend, AnyPolicy::Dense(p)) => Ok((backend, p)),
+        (_, AnyPolicy::Keyframe(_)) => Err(JsError::new(&format!(
+            "model `{name}` is a keyframe model: the dense closed loop needs a dense-control model \
+             (\"control\": \"dense\" in its config.json)"
+        ))),
+    }
 }

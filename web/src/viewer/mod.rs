@@ -1,12 +1,15 @@
 //! The three-d view on the page's canvas: the points (coloured by RGB or by a head's weights), the
 //! predicted and the demonstrated gripper poses, the scene bounds and optionally the votes of the
-//! highest-weighted points, all drawn through one frame transform (the identity, or a dropped scan's
+//! highest-weighted points, and for dense control the gripper's path so far and the step's direction
+//! of motion as an arrow, all drawn through one frame transform (the identity, or a dropped scan's
 //! fit undone to show it in its own frame). The page feeds it plain numbers and asks for a frame when
 //! something changed (data, camera or size); it never redraws on its own.
 
 mod shapes;
 
-use shapes::{approach_axis, balls, box_edges, colours, gripper_from, gripper_parts, rods};
+use shapes::{
+    approach_axis, arrow, balls, box_edges, colours, gripper_from, gripper_parts, polyline, rods,
+};
 use three_d::{
     AmbientLight, Camera, ClearState, ColorMaterial, Context, CpuMaterial, CpuMesh,
     DirectionalLight, Gm, InnerSpace, InstancedMesh, Instances, Mat4, PhysicalMaterial,
@@ -24,6 +27,10 @@ const PREDICTED: Srgba = Srgba::new(242, 120, 36, 255);
 const TRUTH: Srgba = Srgba::new(34, 170, 90, 255);
 const BOUNDS: Srgba = Srgba::new(120, 120, 130, 255);
 const VOTES: Srgba = Srgba::new(214, 39, 40, 255);
+const PATH: Srgba = Srgba::new(31, 119, 180, 255);
+const DIRECTION: Srgba = Srgba::new(148, 103, 189, 255);
+/// Radius of the path's rods (metres); its stops are balls of twice this.
+const PATH_RADIUS: f32 = 0.002;
 /// The view the page opens with: from the front, above the table, as RLBench's front camera.
 const HOME_POSITION: [f32; 3] = [1.75, -0.95, 1.95];
 const HOME_TARGET: [f32; 3] = [0.15, 0.0, 0.85];
@@ -38,11 +45,16 @@ pub struct Viewer {
     ball: CpuMesh,
     cube: CpuMesh,
     cylinder: CpuMesh,
+    cone: CpuMesh,
     points: Solids<ColorMaterial>,
     /// The points' ball transforms, kept to recolour without rebuilding them.
     point_transforms: Vec<Mat4>,
     lines: Solids<ColorMaterial>,
     votes: Solids<ColorMaterial>,
+    /// The gripper's path: its rods and its stops.
+    path: Vec<Gm<InstancedMesh, ColorMaterial>>,
+    /// The direction of motion: shaft and head.
+    arrow: Vec<Gm<InstancedMesh, PhysicalMaterial>>,
     predicted: Vec<Gm<InstancedMesh, PhysicalMaterial>>,
     truth: Vec<Gm<InstancedMesh, PhysicalMaterial>>,
     /// World to drawn coordinates, applied to everything drawn.
@@ -96,10 +108,13 @@ impl Viewer {
             ball: CpuMesh::sphere(6),
             cube: CpuMesh::cube(),
             cylinder: CpuMesh::cylinder(8),
+            cone: CpuMesh::cone(12),
             points: None,
             point_transforms: Vec::new(),
             lines: None,
             votes: None,
+            path: Vec::new(),
+            arrow: Vec::new(),
             predicted: Vec::new(),
             truth: Vec::new(),
             frame: Mat4::identity(),
@@ -225,6 +240,45 @@ impl Viewer {
         self.votes = self.flat(&self.cylinder, rods(segments, LINE_RADIUS * 0.8), None, VOTES);
     }
 
+    /// The gripper's path: a polyline through its positions (world metres) with a small ball at
+    /// each; empty to hide it. Returns how many positions are drawn.
+    ///
+    /// # Shapes
+    /// `xyz: [P * 3]`
+    #[wasm_bindgen(js_name = setPath)]
+    pub fn set_path(&mut self, xyz: &[f32]) -> Result<u32, JsError> {
+        if !xyz.len().is_multiple_of(3) {
+            return Err(JsError::new(&format!(
+                "setPath: {} coordinates (need 3 per position)",
+                xyz.len()
+            )));
+        }
+        let segments = self.flat(&self.cylinder, rods(&polyline(xyz), PATH_RADIUS), None, PATH);
+        let stops = self.flat(&self.ball, balls(xyz, PATH_RADIUS * 2.0), None, PATH);
+        self.path = segments.into_iter().chain(stops).collect();
+        Ok((xyz.len() / 3) as u32)
+    }
+
+    /// The direction of motion as an arrow of `length` metres from `from` (world metres) along
+    /// `direction` (any length); a zero direction, or empty arrays, hides it.
+    ///
+    /// # Shapes
+    /// `from: [3]`, `direction: [3]`
+    #[wasm_bindgen(js_name = setDirection)]
+    pub fn set_direction(&mut self, from: &[f64], direction: &[f64], length: f32) {
+        let parts = match (<[f64; 3]>::try_from(from), <[f64; 3]>::try_from(direction)) {
+            (Ok(from), Ok(direction)) => arrow(from, direction, length),
+            _ => None,
+        };
+        self.arrow = parts
+            .map(|[shaft, head]| {
+                let shaft = self.shaded(&self.cylinder, vec![shaft], DIRECTION);
+                let head = self.shaded(&self.cone, vec![head], DIRECTION);
+                shaft.into_iter().chain(head).collect()
+            })
+            .unwrap_or_default();
+    }
+
     /// The transform from world to drawn coordinates for everything, set and to be set: a 4 x 4
     /// matrix, column-major (16 values), or none for the identity.
     #[wasm_bindgen(js_name = setFrame)]
@@ -241,7 +295,10 @@ impl Viewer {
         for solids in [&mut self.points, &mut self.lines, &mut self.votes].into_iter().flatten() {
             solids.geometry.set_transformation(frame);
         }
-        for solid in self.predicted.iter_mut().chain(&mut self.truth) {
+        for solid in self.predicted.iter_mut().chain(&mut self.truth).chain(&mut self.arrow) {
+            solid.geometry.set_transformation(frame);
+        }
+        for solid in &mut self.path {
             solid.geometry.set_transformation(frame);
         }
         Ok(())
@@ -292,7 +349,10 @@ impl Viewer {
         for solids in [&self.points, &self.lines, &self.votes].into_iter().flatten() {
             target.render(&self.camera, solids, &lights);
         }
-        for solid in self.predicted.iter().chain(&self.truth) {
+        for solid in &self.path {
+            target.render(&self.camera, solid, &lights);
+        }
+        for solid in self.predicted.iter().chain(&self.truth).chain(&self.arrow) {
             target.render(&self.camera, solid, &lights);
         }
     }

@@ -1,5 +1,6 @@
 //! Instance transforms for the view's solids, from world-frame numbers: a ball per point, a rod per
-//! line segment (bounds edges, votes), a box per gripper part. three-d's unit meshes are a sphere of
+//! line segment (bounds edges, votes, the gripper's path), a box per gripper part, a shaft and a
+//! cone for an arrow. three-d's unit meshes are a sphere of
 //! radius 1, a cube `[-1, 1]^3` and a cylinder along x over `[0, 1]` of radius 1.
 
 use sgrv2::geometry::{Pose, Quaternion};
@@ -48,6 +49,30 @@ pub fn rods(segments: &[f32], radius: f32) -> Vec<Mat4> {
         .chunks_exact(6)
         .filter_map(|s| rod(Vec3::new(s[0], s[1], s[2]), Vec3::new(s[3], s[4], s[5]), radius))
         .collect()
+}
+
+/// The segments joining consecutive points of a path.
+///
+/// # Shapes
+/// `xyz: [P * 3]` -> `[(P - 1) * 6]` (empty for fewer than 2 points)
+pub fn polyline(xyz: &[f32]) -> Vec<f32> {
+    let points: Vec<&[f32]> = xyz.chunks_exact(3).collect();
+    points.windows(2).flat_map(|w| w[0].iter().chain(w[1]).copied()).collect()
+}
+
+/// An arrow of `length` from `from` along `direction` (any length but zero): its shaft (a rod) and
+/// its head (a cone, for three-d's unit cone along x over `[0, 1]`), or `None` for a zero direction.
+pub fn arrow(from: [f64; 3], direction: [f64; 3], length: f32) -> Option<[Mat4; 2]> {
+    let d = vec3(direction);
+    if d.magnitude().is_nan() || d.magnitude() <= 1e-9 {
+        return None;
+    }
+    let d = d.normalize();
+    let a = vec3(from);
+    let neck = a + d * (length * 0.75);
+    let shaft = rod(a, neck, 0.004)?;
+    let head = rod(neck, a + d * length, 0.012)?;
+    Some([shaft, head])
 }
 
 /// The 12 edges of the box `min .. max` as segments.
