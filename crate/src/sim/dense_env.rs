@@ -78,8 +78,9 @@ impl DenseEnv {
     }
 
     /// Executes one action (shortened to [`MAX_STEP_METRES`] and [`MAX_STEP_RADIANS`]). A motion that
-    /// meets an obstacle or leaves the workspace stops where it is, `blocked` says why, and the
-    /// episode goes on; the gripper opens or closes either way.
+    /// meets an obstacle slides along it where it met it from above and stops where it cannot; one
+    /// that leaves the workspace is not made. `blocked` says what it met, and the episode goes on;
+    /// the gripper opens or closes either way.
     pub fn step(&mut self, action: &DeltaAction) -> StepResult {
         if let Some(last) = self.last.as_ref().filter(|l| l.done) {
             return last.clone();
@@ -99,6 +100,15 @@ impl DenseEnv {
         result
     }
 
+    /// Moves the gripper by `action` substep by substep. A substep that meets an obstacle is tried
+    /// again at the gripper's present height: the motion slides along what it met from above (the
+    /// table, a base), and stops only where that is blocked too. The first contact is reported.
+    // NOTE: stopping dead at the first contact, as keyframe execution refuses a colliding motion,
+    // made every slight downward drift near the table a dead end: the next actions, all with some
+    // downward component, were refused whole. 27 of push_button's 35 failures and 10 of 10 of
+    // slide_block_to_color_target's ended that way (the README's dense section). A physics
+    // simulator's table, as in ManiSkill2 where the paper runs dense control, cancels the motion
+    // into it and lets the gripper slide.
     fn move_by(&mut self, action: &DeltaAction) -> Result<(), Blocked> {
         let start = self.scene.gripper.pose;
         let target = action.apply(&start);
@@ -106,11 +116,18 @@ impl DenseEnv {
             return Err(Blocked::OutOfReach);
         }
         let total = substeps(&start, &target);
+        let mut contact = None;
         for k in 1..=total {
             let pose = interpolate(&start, &target, k as f64 / total as f64);
-            advance(&mut self.scene, pose, Contact::Yielding)?;
+            let Err(blocked) = advance(&mut self.scene, pose, Contact::Yielding) else { continue };
+            let mut level = pose;
+            level.position[2] = self.scene.gripper.pose.position[2];
+            contact.get_or_insert(blocked);
+            if let Err(blocked) = advance(&mut self.scene, level, Contact::Yielding) {
+                return Err(blocked);
+            }
         }
-        Ok(())
+        contact.map_or(Ok(()), Err)
     }
 }
 
@@ -176,5 +193,50 @@ mod tests {
         let r = env.step(&down);
         assert_eq!(env.scene().gripper.pose.position[2], z, "{r:?}");
         assert_eq!(r.steps, env.steps());
+        // Down and sideways at once: the table takes the downward part, the gripper slides.
+        let before = env.scene().gripper.pose.position;
+        let slant = DeltaAction { translation: [0.02, 0.0, 0.02], ..down };
+        let aim = slant.apply(&env.scene().gripper.pose).position;
+        assert!(aim[2] < before[2] - 0.01, "the slant aims into the table: {aim:?}");
+        let r = env.step(&slant);
+        assert!(r.blocked.as_ref().is_some_and(|b| b.contains("`table`")), "{r:?}");
+        let after = env.scene().gripper.pose.position;
+        assert!((after[0] - aim[0]).abs() < 1e-9 && (after[1] - aim[1]).abs() < 1e-9, "{after:?}");
+        assert!((after[0] - before[0]).abs() > 0.01, "slid from {before:?} to {after:?}");
+        assert!((after[2] - before[2]).abs() < 1e-9, "height {} -> {}", before[2], after[2]);
+    }
+
+    #[test]
+    fn a_motion_into_an_object_s_side_stops_there() {
+        let task = crate::sim::task_by_name("push_button").unwrap();
+        let mut env = DenseEnv::new(task, 3, Palette::Training);
+        let base = env.scene().position_of("button_base");
+        // World motions through the gripper's frame, the gripper closed.
+        let toward = |env: &DenseEnv, world: [f64; 3], limit: f64| {
+            let p = env.scene().gripper.pose;
+            let d = std::array::from_fn(|i| world[i] - p.position[i]);
+            let translation = p.rotation.inverse().rotate(d);
+            DeltaAction { translation, rotation: [0.0; 3], gripper_open: false }
+                .clipped(limit, MAX_STEP_RADIANS)
+        };
+        // Beside the base, the fingertips level with its middle, then straight at it.
+        let beside = [base[0] - 0.12, base[1], base[2]];
+        for _ in 0..60 {
+            let r = env.step(&toward(&env, beside, MAX_STEP_METRES));
+            assert_eq!(r.blocked, None, "on the way to {beside:?}: {r:?}");
+        }
+        let p = env.scene().gripper.pose.position;
+        assert!((0..3).all(|i| (p[i] - beside[i]).abs() < 1e-6), "at {p:?}, not {beside:?}");
+        let mut met = None;
+        for _ in 0..10 {
+            met = env.step(&toward(&env, [base[0], base[1], beside[2]], 0.02)).blocked.or(met);
+        }
+        assert!(met.is_some_and(|b| b.contains("`button_base`")), "the base stops the gripper");
+        let x = env.scene().gripper.pose.position[0];
+        assert!(
+            x < base[0] - 0.04,
+            "the gripper stopped at x {x}, the base's centre is {}",
+            base[0]
+        );
     }
 }
