@@ -62,6 +62,7 @@ export function denseCard(d) {
     row('gripper at', fmt(d.gripper.position)),
     row('outcome', d.result.blocked ? `blocked: ${d.result.blocked}` : (d.result.done ? (d.result.success ? 'success' : 'step limit') : 'going on')),
     row('network', `${d.networkMs.toFixed(1)} ms`),
+    row('whole step in the engine', `${d.stepMs.toFixed(0)} ms (cameras, cloud, network, motion)`),
   );
   const caption = document.createElement('caption');
   caption.textContent = `${d.task} seed ${d.seed}: dense step ${d.result.steps} — model ${d.model} on ${d.backend === 'webgpu' ? 'WebGPU' : 'the CPU'}, ${d.points} points`;

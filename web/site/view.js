@@ -156,20 +156,26 @@ export class View {
 
   applyVotes() {
     const p = this.prediction;
-    if (!p?.cloud || !this.showVotes || p.cloud.targets.length !== p.cloud.xyz.length) {
+    if (!p?.cloud || !this.showVotes || p.cloud.targets.length !== p.cloud.xyz.length || (p.path && !p.from)) {
       this.viewer.setVotes(new Float32Array(0));
       this.requestFrame();
       return;
     }
     const { xyz, targets, weights } = p.cloud;
-    // A keyframe model's translation votes, or a dense model's direction votes.
-    const w = weights.translation ?? weights.direction;
+    // A keyframe model's translation votes: from each point to its target. A dense model's direction
+    // votes: rays from the gripper towards each point's target, shorter than the arrow (the direction
+    // the weights aggregate them into), so that its head shows.
+    const dense = !weights.translation;
+    const w = dense ? weights.direction : weights.translation;
     const order = [...w.keys()].sort((a, b) => w[b] - w[a]).slice(0, VOTES);
     const segments = new Float32Array(order.length * 6);
     order.forEach((i, k) => {
+      const start = dense ? p.from : [0, 1, 2].map((a) => xyz[i * 3 + a]);
+      const ray = [0, 1, 2].map((a) => targets[i * 3 + a] - start[a]);
+      const scale = dense ? (0.6 * ARROW_M) / Math.max(Math.hypot(...ray), 1e-9) : 1;
       for (let a = 0; a < 3; a++) {
-        segments[k * 6 + a] = xyz[i * 3 + a];
-        segments[k * 6 + 3 + a] = targets[i * 3 + a];
+        segments[k * 6 + a] = start[a];
+        segments[k * 6 + 3 + a] = start[a] + ray[a] * scale;
       }
     });
     this.viewer.setVotes(segments);

@@ -210,6 +210,12 @@ async fn a_dense_model_steps_the_dense_closed_loop_with_what_the_view_draws() {
     assert!((total - 1.0).abs() < 1e-3, "the direction weights sum to {total}");
     assert_eq!(get(&step, "result.steps").as_f64().unwrap(), 1.0);
     assert_eq!(length(&step, "cameras"), 2);
+    let network_ms = get(&step, "networkMs").as_f64().unwrap();
+    let step_ms = get(&step, "stepMs").as_f64().unwrap();
+    assert!(
+        network_ms > 0.0 && step_ms >= network_ms,
+        "network {network_ms} ms, step {step_ms} ms"
+    );
     // The path: the start, then the gripper after the step.
     let path = floats(&step, "path");
     assert_eq!(path.len(), 6);

@@ -257,7 +257,7 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
     assert.ok(await page.locator('#semantic-note').isVisible(), 'the geometric model says it has no semantic features');
     await page.evaluate(() => window.sgrv2.setColorMode('rgb'));
     const semanticModel = await refusal({ name: 'selectModel', arg: 'push_button_clip' });
-    assert.ok(semanticModel.includes('push_button, push_button_mobilenet_v2'), semanticModel);
+    assert.match(semanticModel, /unknown; the models are push_button, (.+, )?push_button_mobilenet_v2/, semanticModel);
 
     // The authors' S checkpoint (a torch.save'd state dict from ../shared) dropped through the file
     // picker, run as `s`: a model of its own, predicting on the keyframe shown.
@@ -309,6 +309,7 @@ test('a dense-control model: chosen beside the keyframe ones, its closed loop pl
     const last = await page.evaluate(() => window.sgrv2.lastDenseStep);
     figures.denseRollout = `${await page.locator('#sim-log li').last().textContent()} (${run.wallMs} ms in the page)`;
     figures.denseStepNetworkMs = Math.round(last.networkMs);
+    figures.denseStepEngineMs = Math.round(last.stepMs);
     assert.ok(run.dense && run.steps > 1, `the dense run took ${run.steps} steps`);
     assert.equal(last.result.steps, run.steps);
     assert.ok(last.result.done, 'the run ended');
@@ -431,6 +432,32 @@ test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1
     const semanticWorst = maxDifference(semanticGpu, semanticCpu);
     figures.webgpuVsCpuSemanticMaxDifference = semanticWorst;
     assert.ok(semanticWorst <= 1e-3, `WebGPU and CPU differ by ${semanticWorst} on ${semantic}`);
+
+    // reach_target's dense-control model: one step of its closed loop (the same scene and points) on
+    // both backends, its action, direction weights and votes compared.
+    await page.evaluate(() => window.sgrv2.selectTask('reach_target'));
+    await page.evaluate(() => window.sgrv2.selectModel('reach_target_dense'));
+    const denseStep = async () => {
+      await page.evaluate(() => { window.sgrv2.lastDenseStep = null; });
+      await page.click('#sim-reset');
+      await page.waitForFunction(() => window.sgrv2.status === 'ready' && !document.getElementById('sim-step').disabled);
+      await page.click('#sim-step');
+      await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastDenseStep, null, { timeout: 120000 });
+      return page.evaluate(() => {
+        const d = window.sgrv2.lastDenseStepData;
+        return { backend: d.backend, networkMs: d.networkMs, values: [...d.action.translation, ...d.action.rotation, ...d.direction, ...d.cloud.weights.direction, ...d.cloud.targets] };
+      });
+    };
+    const denseGpu = await denseStep();
+    assert.equal(denseGpu.backend, 'webgpu');
+    figures.webgpuDenseNetworkMs = Math.round(denseGpu.networkMs);
+    await page.evaluate(() => window.sgrv2.setBackend('cpu'));
+    const denseCpu = await denseStep();
+    assert.equal(denseCpu.backend, 'cpu');
+    assert.equal(denseGpu.values.length, denseCpu.values.length);
+    const denseWorst = denseGpu.values.reduce((worst, v, i) => Math.max(worst, Math.abs(v - denseCpu.values[i])), 0);
+    figures.webgpuVsCpuDenseMaxDifference = denseWorst;
+    assert.ok(denseWorst <= 1e-3, `WebGPU and CPU differ by ${denseWorst} on a dense step`);
   } finally {
     await browser.close();
   }

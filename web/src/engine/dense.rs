@@ -4,10 +4,10 @@
 //! gripper's path so far for the view. As the keyframe run ([`super::sim`]), it is taken out of the
 //! state while its step awaits the network, and put back only if no reset replaced it meanwhile.
 
-use super::dense_record::{dense_step_record, gripper_record, path_array};
+use super::dense_record::{StepContext, dense_step_record, gripper_record, path_array};
 use super::models::dense_policy;
 use super::record::camera_images;
-use super::{js_error, suite_task, with_state};
+use super::{js_error, now_ms, suite_task, with_state};
 use crate::protocol::{DenseStartRecord, DenseStepRecord};
 use sgrv2::eval::DenseEpisode;
 use sgrv2::sim::Palette;
@@ -50,6 +50,7 @@ pub async fn dense_step(model: &str) -> Result<DenseStepRecord, JsError> {
         })?;
         Ok::<_, JsError>((run, s.dense_resets, policy))
     })?;
+    let started = now_ms();
     let stepped = run.episode.step_async(&policy).await;
     let gripper = run.episode.env().scene().gripper;
     // A step after the end repeats the last result and moves nothing.
@@ -59,6 +60,7 @@ pub async fn dense_step(model: &str) -> Result<DenseStepRecord, JsError> {
     let task = run.episode.env().task().name();
     let seed = run.episode.seed();
     let cameras = camera_images(run.episode.observation());
+    let step_ms = now_ms() - started;
     let path = path_array(&run.path);
     let replaced = with_state(|s| {
         let replaced = s.dense_resets != resets;
@@ -74,5 +76,6 @@ pub async fn dense_step(model: &str) -> Result<DenseStepRecord, JsError> {
             step.result.steps
         )));
     }
-    Ok(dense_step_record(step, &gripper, path, cameras, (task, seed, model, backend)))
+    let run = StepContext { task, seed, model, backend, step_ms };
+    Ok(dense_step_record(step, &gripper, path, cameras, run))
 }

@@ -34,14 +34,28 @@ fn unit(v: [f64; 3]) -> [f64; 3] {
     if length > 1e-9 { v.map(|c| c / length) } else { [0.0; 3] }
 }
 
-/// The record of `step` of the run `(task, seed, model, backend)`: `after` the gripper after it,
-/// `path` its path so far, `cameras` what they see after it.
+/// What the run knows of a step beside the library's [`DenseStep`].
+pub struct StepContext<'a> {
+    /// The suite task.
+    pub task: &'static str,
+    /// The scene's seed.
+    pub seed: u64,
+    /// The model's name.
+    pub model: &'a str,
+    /// The backend it ran on.
+    pub backend: Backend,
+    /// The engine's time for the whole step (ms).
+    pub step_ms: f64,
+}
+
+/// The record of `step` of the run `run`: `after` the gripper after it, `path` its path so far,
+/// `cameras` what they see after it.
 pub fn dense_step_record(
     step: DenseStep,
     after: &Gripper,
     path: Float32Array,
     cameras: Vec<CameraImage>,
-    (task, seed, model, backend): (&'static str, u64, &str, Backend),
+    run: StepContext<'_>,
 ) -> DenseStepRecord {
     let DenseStep { observation, prediction, result } = step;
     let action = prediction.action;
@@ -50,10 +64,10 @@ pub fn dense_step_record(
     let targets: Vec<f32> = prediction.targets.iter().flatten().map(|&c| c as f32).collect();
     let turn = action.rotation.iter().map(|c| c * c).sum::<f64>().sqrt();
     DenseStepRecord {
-        task,
-        seed,
-        model: model.into(),
-        backend,
+        task: run.task,
+        seed: run.seed,
+        model: run.model.into(),
+        backend: run.backend,
         from: before.position,
         direction: unit(before.rotation.rotate(action.translation)),
         action: DeltaActionRecord {
@@ -67,6 +81,7 @@ pub fn dense_step_record(
         path,
         points: cloud.xyz.len(),
         network_ms: prediction.network_ms,
+        step_ms: run.step_ms,
         cloud: DenseCloudRecord {
             xyz: Float32Array::from(cloud.xyz.as_flattened()),
             colors: Uint8Array::from(cloud.rgb.as_flattened()),

@@ -108,6 +108,9 @@ pub struct DenseStepRecord {
     pub points: usize,
     /// The network's time (ms), until its outputs were read back.
     pub network_ms: f64,
+    /// The engine's time for the whole step (ms): the observation (rendering the cameras, the cloud,
+    /// its sampling), the network, executing the action, and the cameras after it.
+    pub step_ms: f64,
     /// The points and what each says.
     pub cloud: DenseCloudRecord,
     /// What the step did (`{success, done, blocked, steps}`).
