@@ -83,10 +83,12 @@ impl PolicyConfig {
     }
 
     /// A dense-control policy of `network` (its points set to the paper's 1,200), with the
-    /// authors' bounds and the keyframe policy's sampling ratio.
+    /// authors' bounds above the table ([`super::dense_input::dense_bounds`]) and the keyframe
+    /// policy's sampling ratio.
     pub fn dense(mut network: SgrV2Config) -> Self {
         network.num_points = super::dense_input::DENSE_POINTS;
-        Self { control: Control::Dense, ..Self::new(network) }
+        let bounds = super::dense_input::dense_bounds();
+        Self { control: Control::Dense, bounds, ..Self::new(network) }
     }
 
     /// Refuses a configuration of the other control mode than `expected`, naming the field.

@@ -1,10 +1,11 @@
 //! Dense control's input (paper, appendix A.1): the front and wrist cameras' points, cropped to the
-//! workspace in the world frame, down-sampled to 1,200 by farthest point sampling, and brought into
+//! workspace above the table in the world frame, down-sampled to 1,200 by farthest point sampling, and brought into
 //! the end-effector frame, the gripper at the origin, where every point's target `p_i + Δp_i` is a
 //! position relative to the gripper.
 
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
 use crate::data::{DataError, Observation, PointSampling};
+use crate::geometry::bounds::TABLE_TOP;
 use crate::geometry::{Pose, SceneBounds};
 
 /// Points a dense policy sees (the paper's 1,200).
@@ -18,6 +19,21 @@ pub const DENSE_POINTS: usize = 1200;
 // is about 0.4 and the network is pushed to turn; on pick_and_lift that alone did not make the
 // cube's yaw read (README, "Dense control").
 pub const ROTATION_UNIT_RADIANS: f64 = std::f64::consts::PI / 180.0;
+
+/// How far above the table top a dense policy's cloud starts (metres): the table is cropped away.
+// NOTE: the paper's dense cloud is 1,200 points by FPS; FPS over the RLBench workspace spends them
+// on the table, a metre square, about 3 cm apart. Measured on push_button's first frames (seeds
+// 100000-100003): 6-9 of the 1,200 points lie within 4 cm of the button with the table, 123-135
+// without it (the `table_is_cropped` test). The objects stand on the table, so its height is still
+// seen in their bottoms.
+pub const DENSE_FLOOR_ABOVE_TABLE: f64 = 0.005;
+
+/// The workspace a dense policy crops its cloud to: the authors' bounds above the table top.
+pub fn dense_bounds() -> SceneBounds {
+    let mut bounds = SceneBounds::RLBENCH;
+    bounds.min[2] = TABLE_TOP + DENSE_FLOOR_ABOVE_TABLE;
+    bounds
+}
 
 /// Normalized units per metre in the end-effector frame.
 // NOTE: the paper does not say how the end-effector frame is scaled; the keyframe cloud's scale (the
@@ -73,6 +89,34 @@ pub fn dense_points(
 mod tests {
     use super::*;
     use crate::geometry::Quaternion;
+
+    #[test]
+    fn table_is_cropped_and_the_points_go_to_the_objects() {
+        use crate::data::DENSE_CAMERAS;
+        use crate::sim::{DenseEnv, Palette, task_by_name};
+        let task = task_by_name("push_button").unwrap();
+        let config = crate::policy::PolicyConfig::dense(crate::model::SgrV2Config::tiny());
+        assert_eq!(config.bounds, dense_bounds());
+        for seed in 100_000..100_004 {
+            let env = DenseEnv::new(task, seed, Palette::Training);
+            let obs = env.observe();
+            let button = env.scene().position_of("button");
+            let near = |bounds: &SceneBounds| {
+                let p = dense_points(&obs, &DENSE_CAMERAS, bounds, &config.sampling).unwrap();
+                assert!(p.cloud.xyz.iter().all(|q| bounds.contains(q.map(f64::from))));
+                p.cloud
+                    .xyz
+                    .iter()
+                    .filter(|q| {
+                        (0..3).map(|i| (q[i] as f64 - button[i]).powi(2)).sum::<f64>()
+                            < 0.04f64.powi(2)
+                    })
+                    .count()
+            };
+            let (with_table, without) = (near(&SceneBounds::RLBENCH), near(&config.bounds));
+            assert!(with_table < 20 && without > 100, "seed {seed}: {with_table} -> {without}");
+        }
+    }
 
     #[test]
     fn the_end_effector_frame_round_trips_and_puts_the_gripper_at_the_origin() {

@@ -103,12 +103,12 @@ impl DenseEnv {
     /// Moves the gripper by `action` substep by substep. A substep that meets an obstacle is tried
     /// again at the gripper's present height: the motion slides along what it met from above (the
     /// table, a base), and stops only where that is blocked too. The first contact is reported.
-    // NOTE: stopping dead at the first contact, as keyframe execution refuses a colliding motion,
-    // made every slight downward drift near the table a dead end: the next actions, all with some
-    // downward component, were refused whole. 27 of push_button's 35 failures and 10 of 10 of
-    // slide_block_to_color_target's ended that way (the README's dense section). A physics
-    // simulator's table, as in ManiSkill2 where the paper runs dense control, cancels the motion
-    // into it and lets the gripper slide.
+    // NOTE: a physics simulator's table, as in ManiSkill2 where the paper runs dense control,
+    // cancels the motion into it and lets the gripper slide; stopping dead at the first contact, as
+    // keyframe execution refuses a colliding motion, refused every later action with some downward
+    // component. Measured on the shipped push_button model (50 seeds): 14 successes either way, the
+    // failures still end pressing on the table beside the button, so its failures are the
+    // policy's aim, not the contact model.
     fn move_by(&mut self, action: &DeltaAction) -> Result<(), Blocked> {
         let start = self.scene.gripper.pose;
         let target = action.apply(&start);
@@ -123,9 +123,7 @@ impl DenseEnv {
             let mut level = pose;
             level.position[2] = self.scene.gripper.pose.position[2];
             contact.get_or_insert(blocked);
-            if let Err(blocked) = advance(&mut self.scene, level, Contact::Yielding) {
-                return Err(blocked);
-            }
+            advance(&mut self.scene, level, Contact::Yielding)?;
         }
         contact.map_or(Ok(()), Err)
     }

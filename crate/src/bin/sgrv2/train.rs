@@ -396,7 +396,11 @@ fn dense_train_config(
     }
     let mut policy = PolicyConfig::dense(network.clone());
     if args.points.is_some() {
-        policy = PolicyConfig { control: policy.control, ..PolicyConfig::new(network) };
+        policy = PolicyConfig {
+            control: policy.control,
+            bounds: policy.bounds,
+            ..PolicyConfig::new(network)
+        };
     }
     let mut config = TrainConfig::dense_paper(policy);
     config.dense = args.ablation != Ablation::NoDense;
