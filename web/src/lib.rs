@@ -1,8 +1,8 @@
 //! The demo page's WebAssembly, one module used in two places:
 //! - in a Web Worker, the policy engine behind [`protocol::dispatch`], the page's one entry point
 //!   ([`protocol`] holds every request and reply type): the SGRv2 policy on WebGPU (burn's wgpu
-//!   backend) or the CPU (flex), the sample episodes and dropped scans, the library's closed loop
-//!   step by step, the evaluator;
+//!   backend) or the CPU (flex), the sample episodes and dropped scans, the library's closed loops
+//!   (keyframe and dense control) step by step, the evaluator;
 //! - [`viewer`], on the page's canvas: a three-d view of the points, weights, gripper poses, bounds
 //!   and votes — plain numbers in, never burn types — with its weight colour scale ([`colormap`]).
 //!
