@@ -20,13 +20,14 @@ pub const DENSE_POINTS: usize = 1200;
 // cube's yaw read (README, "Dense control").
 pub const ROTATION_UNIT_RADIANS: f64 = std::f64::consts::PI / 180.0;
 
-/// How far above the table top a dense policy's cloud starts (metres): the table is cropped away.
+/// How far above the table top a dense policy's cloud starts (metres): the table is cropped away,
+/// what lies on it (a target square 2 mm thick) stays.
 // NOTE: the paper's dense cloud is 1,200 points by FPS; FPS over the RLBench workspace spends them
 // on the table, a metre square, about 3 cm apart. Measured on push_button's first frames (seeds
 // 100000-100003): 6-9 of the 1,200 points lie within 4 cm of the button with the table, 123-135
 // without it (the `table_is_cropped` test). The objects stand on the table, so its height is still
 // seen in their bottoms.
-pub const DENSE_FLOOR_ABOVE_TABLE: f64 = 0.005;
+pub const DENSE_FLOOR_ABOVE_TABLE: f64 = 0.0005;
 
 /// The workspace a dense policy crops its cloud to: the authors' bounds above the table top.
 pub fn dense_bounds() -> SceneBounds {
@@ -116,6 +117,16 @@ mod tests {
             let (with_table, without) = (near(&SceneBounds::RLBENCH), near(&config.bounds));
             assert!(with_table < 20 && without > 100, "seed {seed}: {with_table} -> {without}");
         }
+        // The flat target squares on the table stay in the cloud.
+        let task = task_by_name("slide_block_to_color_target").unwrap();
+        let env = DenseEnv::new(task, 100_000, Palette::Training);
+        let target = env.scene().position_of("target");
+        let obs = env.observe();
+        let p = dense_points(&obs, &DENSE_CAMERAS, &config.bounds, &config.sampling).unwrap();
+        let on_target = p.cloud.xyz.iter().filter(|q| {
+            (q[0] as f64 - target[0]).abs() < 0.05 && (q[1] as f64 - target[1]).abs() < 0.05
+        });
+        assert!(on_target.count() > 20, "the green square keeps its points");
     }
 
     #[test]
