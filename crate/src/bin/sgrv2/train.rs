@@ -198,15 +198,15 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
 // loop went from 0 of 20 at 5 to 20 of 20 at 20 demonstrations (README, dense control).
 pub const SHIPPED_DENSE_DEMOS: u64 = 20;
 
-/// Optimizer steps of a suite task's shipped dense model (batch 8): the fixed-yaw reaching tasks
-/// fit their data in 2,000-3,000; the others get 6,000.
+/// Optimizer steps of a suite task's shipped dense model (batch 8): 2,000 for reach_target, 3,000
+/// for the others (slide_block_to_color_target's direction loss was flat from 3,500 to 6,000 steps
+/// in a first run).
 // NOTE: the paper trains dense control 100,000 steps; these budgets fit a session here (about 1.4
 // steps/s with two runs side by side).
 pub fn shipped_dense_steps(task: &str) -> usize {
     match task {
         "reach_target" => 2000,
-        "push_button" => 3000,
-        _ => 6000,
+        _ => 3000,
     }
 }
 
