@@ -116,6 +116,10 @@ pub struct Args {
     /// Without demo augmentation (only frame 0 starts).
     #[arg(long)]
     no_demo_augmentation: bool,
+    /// Dense control: keep the table in the cloud (by default it is cropped away, see
+    /// `policy::dense_input::dense_bounds`).
+    #[arg(long)]
+    keep_table: bool,
     /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
     /// perturbation and turns nothing).
     #[arg(long)]
@@ -181,6 +185,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         seed: 0,
         no_augmentation: false,
         no_demo_augmentation: false,
+        keep_table: false,
         perturb_yaw: None,
         perturb_translation: None,
         dense_temperature: None,
@@ -213,6 +218,10 @@ pub fn shipped_dense_steps(task: &str) -> usize {
 /// The settings of the shipped dense models (`models/<task>_dense/`): `tiny` on
 /// [`SHIPPED_DENSE_DEMOS`] demonstrations, [`shipped_dense_steps`] of batch 8, the paper's dense
 /// recipe otherwise, a checkpoint every 25th of the run.
+// NOTE: reach_target keeps the table. Its three spheres alone are too few pixels to fill 1,200
+// points (the sampler repeats points), and its model trained without the table reached 5 of 50
+// fresh seeds against 50 of 50 with it (offline direction error 10.5 against 3.1 degrees); on
+// push_button, cropping the table took the model from 15 to 30 of 50 (README, dense control).
 pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_dense_steps(task);
     Args {
@@ -220,6 +229,7 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
         demos: SHIPPED_DENSE_DEMOS,
         steps: Some(steps),
         checkpoint_every: Some(steps / 25),
+        keep_table: task == "reach_target",
         ..shipped(task, out, resume, backend)
     }
 }
@@ -303,6 +313,7 @@ impl Args {
         for (name, set) in [
             ("no-augmentation", self.no_augmentation),
             ("no-demo-augmentation", self.no_demo_augmentation),
+            ("keep-table", self.keep_table),
             ("resume", self.resume),
         ] {
             if set {
@@ -339,6 +350,11 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     }
     if args.control == ControlArg::Dense {
         return dense_train_config(args, network);
+    }
+    if args.keep_table {
+        anyhow::bail!(
+            "--keep-table is a dense-control option (keyframe control always sees the table)"
+        );
     }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
@@ -401,6 +417,9 @@ fn dense_train_config(
             bounds: policy.bounds,
             ..PolicyConfig::new(network)
         };
+    }
+    if args.keep_table {
+        policy.bounds = sgrv2::geometry::SceneBounds::RLBENCH;
     }
     let mut config = TrainConfig::dense_paper(policy);
     config.dense = args.ablation != Ablation::NoDense;
@@ -586,5 +605,10 @@ mod tests {
         assert_eq!(config.policy.control, sgrv2::policy::Control::Dense);
         assert_eq!((config.steps, config.batch, config.warmup), (3000, 8, 0));
         assert_eq!(config.lr, TrainConfig::dense_paper(config.policy.clone()).lr);
+        assert_eq!(config.policy.bounds, sgrv2::policy::dense_input::dense_bounds());
+        let reach = shipped_dense("reach_target", "runs/r".into(), false, BackendArg::default());
+        assert!(reach.argv().contains(&"--keep-table".to_string()), "{:?}", reach.argv());
+        let config = train_config(&reach).expect("a dense configuration");
+        assert_eq!(config.policy.bounds, sgrv2::geometry::SceneBounds::RLBENCH);
     }
 }
