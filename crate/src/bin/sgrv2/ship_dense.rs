@@ -9,6 +9,7 @@ use super::ship::{Args, copy, sha256};
 use crate::train;
 use sgrv2::data::{DENSE_CAMERAS, MAX_STEP_METRES, MAX_STEP_RADIANS};
 use sgrv2::eval::{DenseEvalReport, EVAL_SEED_OFFSET, EvalSettings};
+use sgrv2::geometry::bounds::TABLE_TOP;
 use sgrv2::sim::dense_env::step_limit;
 use sgrv2::sim::random_actions::random_rollout;
 use sgrv2::sim::task_by_name;
@@ -66,12 +67,17 @@ fn card(
     writeln!(
         s,
         "| control | one delta action a step (motion in the gripper's frame, shortened to {} cm and \
-         {} degrees; open state), from {} points of the {} cameras in the end-effector frame; \
-         at most {limit} steps |",
+         {} degrees; open state), from {} points of the {} cameras in the end-effector frame \
+         ({}); at most {limit} steps |",
         100.0 * MAX_STEP_METRES,
         MAX_STEP_RADIANS.to_degrees().round(),
         config.policy.sampling.points,
-        DENSE_CAMERAS.join(" and ")
+        DENSE_CAMERAS.join(" and "),
+        if config.policy.bounds.min[2] > TABLE_TOP {
+            "the table cropped away"
+        } else {
+            "the table kept"
+        }
     )?;
     writeln!(
         s,
