@@ -1,18 +1,20 @@
 //! The trained models in `models/`: every suite task has one (and some a semantic one beside it,
-//! `<task>_mobilenet_v2`), each loads, its card's closed-loop outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
+//! `<task>_mobilenet_v2`, or a dense-control one, `<task>_dense`), each loads, its card's closed-loop outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
 //! reach_target model finds the keyframe of the real RLBench episodes from their first frame within
 //! 5 cm.
 
 use burn::prelude::*;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{discover_keyframes, keyframe_action};
-use sgrv2::eval::closed_loop;
-use sgrv2::policy::Policy;
+use sgrv2::eval::{closed_loop, dense_closed_loop};
+use sgrv2::policy::{DensePolicy, Policy};
 use sgrv2::sim::{Palette, all_tasks};
 use sgrv2_tests::{repo_root, rlbench_episode};
 
 /// Seeds re-run per model (the card has 50).
 const RECHECKED: usize = 10;
+/// Seeds re-run per dense model (an episode is up to 200 rendered steps).
+const DENSE_RECHECKED: usize = 4;
 
 fn load(model: &str) -> Policy {
     let dir = repo_root().join("models").join(model);
@@ -43,6 +45,41 @@ fn every_task_has_a_model_whose_card_reproduces() {
             episodes.iter().take(RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         assert!(seeds.iter().all(|&s| s >= 100_000), "{name}: seeds overlap training seeds");
         let report = closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
+        for (ours, theirs) in report.episodes.iter().zip(episodes) {
+            assert_eq!(
+                (ours.success, ours.steps as u64),
+                (theirs["success"].as_bool().unwrap(), theirs["steps"].as_u64().unwrap()),
+                "{name}: seed {}",
+                ours.seed
+            );
+        }
+    }
+}
+
+#[test]
+fn every_dense_model_s_card_reproduces_and_beats_random_actions() {
+    let dense: Vec<_> = all_tasks()
+        .into_iter()
+        .map(|task| (task, format!("{}_dense", task.name())))
+        .filter(|(_, name)| repo_root().join("models").join(name).is_dir())
+        .collect();
+    assert!(dense.len() >= 3, "{} dense models shipped", dense.len());
+    for (task, name) in dense {
+        let dir = repo_root().join("models").join(&name);
+        let policy = DensePolicy::load_dir(&dir, &Device::flex())
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+        let path = dir.join("eval.json");
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+        let card: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let episodes = card["model"]["policies"][0]["closed_loop"]["episodes"].as_array().unwrap();
+        assert_eq!(episodes.len(), 50, "{name}: the card's closed loop has 50 seeds");
+        let random = card["random_action_successes"].as_u64().unwrap();
+        let successes = episodes.iter().filter(|e| e["success"].as_bool().unwrap()).count();
+        assert!(successes as u64 > random, "{name}: {successes} of 50, random actions {random}");
+        let seeds: Vec<u64> =
+            episodes.iter().take(DENSE_RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
+        let report =
+            dense_closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
         for (ours, theirs) in report.episodes.iter().zip(episodes) {
             assert_eq!(
                 (ours.success, ours.steps as u64),
