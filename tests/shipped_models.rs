@@ -6,7 +6,7 @@
 use burn::prelude::*;
 use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::data::{discover_keyframes, keyframe_action};
-use sgrv2::eval::{closed_loop, dense_closed_loop};
+use sgrv2::eval::{EpisodeOutcome, closed_loop, dense_closed_loop};
 use sgrv2::policy::{DensePolicy, Policy};
 use sgrv2::sim::{Palette, all_tasks};
 use sgrv2_tests::{repo_root, rlbench_episode};
@@ -36,23 +36,39 @@ fn every_task_has_a_model_whose_card_reproduces() {
     for (task, name) in models {
         let name = name.as_str();
         let policy = load(name);
-        let path = repo_root().join("models").join(name).join("eval.json");
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-        let card: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let episodes = card["model"]["policies"][0]["closed_loop"]["episodes"].as_array().unwrap();
-        assert_eq!(episodes.len(), 50, "{name}: the card's closed loop has 50 seeds");
+        let card = card(name);
+        let episodes = card_episodes(name, &card);
         let seeds: Vec<u64> =
             episodes.iter().take(RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         assert!(seeds.iter().all(|&s| s >= 100_000), "{name}: seeds overlap training seeds");
         let report = closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
-        for (ours, theirs) in report.episodes.iter().zip(episodes) {
-            assert_eq!(
-                (ours.success, ours.steps as u64),
-                (theirs["success"].as_bool().unwrap(), theirs["steps"].as_u64().unwrap()),
-                "{name}: seed {}",
-                ours.seed
-            );
-        }
+        assert_outcomes_match(name, &report.episodes, episodes);
+    }
+}
+
+/// The `eval.json` of `models/<name>/`.
+fn card(name: &str) -> serde_json::Value {
+    let path = repo_root().join("models").join(name).join("eval.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The card's closed-loop episodes of the shipped model, 50 of them.
+fn card_episodes<'a>(name: &str, card: &'a serde_json::Value) -> &'a [serde_json::Value] {
+    let episodes = card["model"]["policies"][0]["closed_loop"]["episodes"].as_array().unwrap();
+    assert_eq!(episodes.len(), 50, "{name}: the card's closed loop has 50 seeds");
+    episodes
+}
+
+/// Each re-run episode has the card's outcome and step count.
+fn assert_outcomes_match(name: &str, ours: &[EpisodeOutcome], card: &[serde_json::Value]) {
+    for (ours, theirs) in ours.iter().zip(card) {
+        assert_eq!(
+            (ours.success, ours.steps as u64),
+            (theirs["success"].as_bool().unwrap(), theirs["steps"].as_u64().unwrap()),
+            "{name}: seed {}",
+            ours.seed
+        );
     }
 }
 
@@ -68,11 +84,8 @@ fn every_dense_model_s_card_reproduces_and_beats_random_actions() {
         let dir = repo_root().join("models").join(&name);
         let policy = DensePolicy::load_dir(&dir, &Device::flex())
             .unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-        let path = dir.join("eval.json");
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
-        let card: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let episodes = card["model"]["policies"][0]["closed_loop"]["episodes"].as_array().unwrap();
-        assert_eq!(episodes.len(), 50, "{name}: the card's closed loop has 50 seeds");
+        let card = card(&name);
+        let episodes = card_episodes(&name, &card);
         let random = card["random_action_successes"].as_u64().unwrap();
         let successes = episodes.iter().filter(|e| e["success"].as_bool().unwrap()).count();
         assert!(successes as u64 > random, "{name}: {successes} of 50, random actions {random}");
@@ -80,14 +93,7 @@ fn every_dense_model_s_card_reproduces_and_beats_random_actions() {
             episodes.iter().take(DENSE_RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         let report =
             dense_closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
-        for (ours, theirs) in report.episodes.iter().zip(episodes) {
-            assert_eq!(
-                (ours.success, ours.steps as u64),
-                (theirs["success"].as_bool().unwrap(), theirs["steps"].as_u64().unwrap()),
-                "{name}: seed {}",
-                ours.seed
-            );
-        }
+        assert_outcomes_match(&name, &report.episodes, episodes);
     }
 }
 

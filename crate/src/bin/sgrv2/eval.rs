@@ -6,7 +6,8 @@
 use crate::options::{BackendArg, ModelArg};
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::eval::{
-    DenseEvalReport, EVAL_SEED_OFFSET, EvalReport, EvalSettings, evaluate, evaluate_dense,
+    DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, evaluate,
+    evaluate_dense,
 };
 use sgrv2::policy::{Control, PolicyConfig, PolicySource};
 use sgrv2::sim::Palette;
@@ -102,6 +103,30 @@ fn table(r: &EvalReport, palette: Palette) {
     }
 }
 
+/// The progress bar of an evaluation: the episodes of the model being run.
+struct EpisodeBar(ProgressBar);
+
+impl EpisodeBar {
+    /// A bar over `episodes`, hidden when `quiet`.
+    fn new(episodes: u64, quiet: bool) -> Self {
+        let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes) };
+        bar.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Self(bar)
+    }
+
+    /// Shows `p`, starting over at each model's first episode.
+    fn show(&self, p: EvalProgress<'_>) {
+        if p.episode == 1 {
+            self.0.reset();
+            self.0.set_message(p.model.display().to_string());
+        }
+        self.0.set_position(p.episode as u64);
+    }
+}
+
 /// Evaluates the policies `models` with `settings` on `backend`, with a progress bar unless
 /// `quiet`.
 pub fn evaluate_with_progress(
@@ -110,19 +135,9 @@ pub fn evaluate_with_progress(
     backend: &BackendArg,
     quiet: bool,
 ) -> anyhow::Result<EvalReport> {
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(settings.episodes) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let report = evaluate(models, settings, &backend.device()?, |p| {
-        if p.episode == 1 {
-            bar.reset();
-            bar.set_message(p.model.display().to_string());
-        }
-        bar.set_position(p.episode as u64);
-    })?;
-    bar.finish_and_clear();
+    let bar = EpisodeBar::new(settings.episodes, quiet);
+    let report = evaluate(models, settings, &backend.device()?, |p| bar.show(p))?;
+    bar.0.finish_and_clear();
     Ok(report)
 }
 
@@ -156,19 +171,9 @@ pub fn evaluate_dense_with_progress(
     backend: &BackendArg,
     quiet: bool,
 ) -> anyhow::Result<DenseEvalReport> {
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(settings.episodes) };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let report = evaluate_dense(dirs, settings, &backend.device()?, |p| {
-        if p.episode == 1 {
-            bar.reset();
-            bar.set_message(p.model.display().to_string());
-        }
-        bar.set_position(p.episode as u64);
-    })?;
-    bar.finish_and_clear();
+    let bar = EpisodeBar::new(settings.episodes, quiet);
+    let report = evaluate_dense(dirs, settings, &backend.device()?, |p| bar.show(p))?;
+    bar.0.finish_and_clear();
     Ok(report)
 }
 
