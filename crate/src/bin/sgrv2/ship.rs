@@ -71,6 +71,52 @@ pub(super) fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The figures every card's table gives, keyframe and dense alike.
+pub(super) struct CardFigures {
+    /// Training seconds.
+    pub wall: f64,
+    /// Training steps.
+    pub steps: usize,
+    /// The shipped model's closed-loop success and its spread.
+    pub success: (f64, f64),
+    /// Its closed-loop episodes (seeds from [`EVAL_SEED_OFFSET`]).
+    pub episodes: usize,
+    /// The last checkpoints' mean success and its spread.
+    pub last_5: (f64, f64),
+    /// Checkpoints in that mean.
+    pub checkpoints: usize,
+    /// Episodes of each checkpoint.
+    pub checkpoint_episodes: usize,
+}
+
+impl CardFigures {
+    /// The wall-time and closed-loop rows.
+    pub fn write_rows(&self, s: &mut String) -> std::fmt::Result {
+        let (wall, n) = (self.wall, self.episodes);
+        writeln!(
+            s,
+            "| wall time | {wall:.0} s on this 2-core machine ({:.2} steps/s) |",
+            self.steps as f64 / wall.max(1e-9)
+        )?;
+        writeln!(
+            s,
+            "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds ({}-{}) |",
+            100.0 * self.success.0,
+            100.0 * self.success.1,
+            EVAL_SEED_OFFSET,
+            EVAL_SEED_OFFSET + n as u64 - 1
+        )?;
+        writeln!(
+            s,
+            "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints, {} seeds each) |",
+            100.0 * self.last_5.0,
+            100.0 * self.last_5.1,
+            self.checkpoints,
+            self.checkpoint_episodes
+        )
+    }
+}
+
 /// The card of a shipped model.
 fn card(
     task: &str,
@@ -146,28 +192,16 @@ fn card(
          {label}; colour drop {} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
-    writeln!(
-        s,
-        "| wall time | {wall:.0} s on this 2-core machine ({:.2} steps/s) |",
-        log.len() as f64 / wall.max(1e-9)
-    )?;
-    let n = m.policies[0].closed_loop.episodes.len();
-    writeln!(
-        s,
-        "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds ({}-{}) |",
-        100.0 * m.success_rate,
-        100.0 * m.success_spread,
-        EVAL_SEED_OFFSET,
-        EVAL_SEED_OFFSET + n as u64 - 1
-    )?;
-    writeln!(
-        s,
-        "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints, {} seeds each) |",
-        100.0 * last.success_rate,
-        100.0 * last.success_spread,
-        last.policies.len(),
-        last.policies.first().map_or(0, |p| p.closed_loop.episodes.len())
-    )?;
+    CardFigures {
+        wall,
+        steps: log.len(),
+        success: (m.success_rate, m.success_spread),
+        episodes: m.policies[0].closed_loop.episodes.len(),
+        last_5: (last.success_rate, last.success_spread),
+        checkpoints: last.policies.len(),
+        checkpoint_episodes: last.policies.first().map_or(0, |p| p.closed_loop.episodes.len()),
+    }
+    .write_rows(&mut s)?;
     writeln!(s, "| random actions | 0 of 100 episodes (the suite's test) |")?;
     for (file, hash) in hashes {
         writeln!(s, "| sha256 of `{file}` | `{hash}` |")?;

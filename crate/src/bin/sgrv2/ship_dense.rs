@@ -5,7 +5,7 @@
 //! `config.json`, `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
 
 use super::eval::evaluate_dense_with_progress;
-use super::ship::{Args, copy, sha256};
+use super::ship::{Args, CardFigures, copy, sha256};
 use crate::train;
 use sgrv2::data::{DENSE_CAMERAS, MAX_STEP_METRES, MAX_STEP_RADIANS};
 use sgrv2::eval::{DenseEvalReport, EVAL_SEED_OFFSET, EvalSettings};
@@ -85,28 +85,16 @@ fn card(
          betas {:?} (direction and magnitude, rotation, open, smoothness), no augmentation, seed {} |",
         config.steps, config.batch, config.lr, config.weight_decay, BETA, config.seed
     )?;
-    writeln!(
-        s,
-        "| wall time | {wall:.0} s on this 2-core machine ({:.2} steps/s) |",
-        log.len() as f64 / wall.max(1e-9)
-    )?;
-    let n = m.policies[0].closed_loop.episodes.len();
-    writeln!(
-        s,
-        "| closed loop, this model | {:.0} % +- {:.0} (binomial standard error) on {n} fresh seeds ({}-{}) |",
-        100.0 * m.success_rate,
-        100.0 * m.success_spread,
-        EVAL_SEED_OFFSET,
-        EVAL_SEED_OFFSET + n as u64 - 1
-    )?;
-    writeln!(
-        s,
-        "| closed loop, paper's protocol | {:.1} % +- {:.1} (mean and standard deviation over the last {} checkpoints, {} seeds each) |",
-        100.0 * last.success_rate,
-        100.0 * last.success_spread,
-        last.policies.len(),
-        last.policies.first().map_or(0, |p| p.closed_loop.episodes.len())
-    )?;
+    CardFigures {
+        wall,
+        steps: log.len(),
+        success: (m.success_rate, m.success_spread),
+        episodes: m.policies[0].closed_loop.episodes.len(),
+        last_5: (last.success_rate, last.success_spread),
+        checkpoints: last.policies.len(),
+        checkpoint_episodes: last.policies.first().map_or(0, |p| p.closed_loop.episodes.len()),
+    }
+    .write_rows(&mut s)?;
     writeln!(
         s,
         "| random actions | {} of {RANDOM_EPISODES} episodes (seeds {EVAL_SEED_OFFSET}-{}) |",
