@@ -74,6 +74,14 @@ impl PolicyConfig {
         Ok(())
     }
 
+    /// A model folder's `config.json` text; an error names `<origin>/config.json`.
+    pub fn from_folder_json(config_json: &str, origin: &str) -> Result<Self, ModelError> {
+        serde_json::from_str(config_json).map_err(|e| ModelError::Weights {
+            file: format!("{origin}/config.json"),
+            reason: e.to_string(),
+        })
+    }
+
     /// A policy of `network` with the authors' bounds and sampling (`network.num_points` points).
     pub fn new(network: SgrV2Config) -> Self {
         // The authors keep 4800 by FPS for 4096 points; other sizes keep the same ratio.

@@ -66,10 +66,8 @@ impl DensePolicy {
         origin: &str,
         device: &Device,
     ) -> Result<Self, ModelError> {
+        let config = PolicyConfig::from_folder_json(config_json, origin)?;
         let config_file = format!("{origin}/config.json");
-        let config: PolicyConfig = serde_json::from_str(config_json).map_err(|e| {
-            ModelError::Weights { file: config_file.clone(), reason: e.to_string() }
-        })?;
         let mut policy = Self::new(config, device)
             .map_err(|e| ModelError::Weights { file: config_file, reason: e.to_string() })?;
         let file = format!("{origin}/model.safetensors");

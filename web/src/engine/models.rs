@@ -30,8 +30,7 @@ impl AnyPolicy {
         device: &Device,
     ) -> Result<Self, JsError> {
         let origin = format!("models/{name}");
-        let config: PolicyConfig = serde_json::from_str(config_json)
-            .map_err(|e| JsError::new(&format!("{origin}/config.json: {e}")))?;
+        let config = PolicyConfig::from_folder_json(config_json, &origin).map_err(js_error)?;
         match config.control {
             Control::Keyframe => Policy::from_bytes(config_json, weights, &origin, device)
                 .map(|p| Self::Keyframe(Rc::new(p))),
