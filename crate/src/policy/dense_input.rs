@@ -25,7 +25,7 @@ pub const ROTATION_UNIT_RADIANS: f64 = std::f64::consts::PI / 180.0;
 // NOTE: the paper's dense cloud is 1,200 points by FPS; FPS over the RLBench workspace spends them
 // on the table, a metre square, about 3 cm apart. Measured on push_button's first frames (seeds
 // 100000-100003): 6-9 of the 1,200 points lie within 4 cm of the button with the table, 123-135
-// without it (the `table_is_cropped` test). The objects stand on the table, so its height is still
+// without it (the `table_is_cropped` test in `sim::dense_env`). The objects stand on the table, so its height is still
 // seen in their bottoms.
 pub const DENSE_FLOOR_ABOVE_TABLE: f64 = 0.0005;
 
@@ -90,44 +90,6 @@ pub fn dense_points(
 mod tests {
     use super::*;
     use crate::geometry::Quaternion;
-
-    #[test]
-    fn table_is_cropped_and_the_points_go_to_the_objects() {
-        use crate::data::DENSE_CAMERAS;
-        use crate::sim::{DenseEnv, Palette, task_by_name};
-        let task = task_by_name("push_button").unwrap();
-        let config = crate::policy::PolicyConfig::dense(crate::model::SgrV2Config::tiny());
-        assert_eq!(config.bounds, dense_bounds());
-        for seed in 100_000..100_004 {
-            let env = DenseEnv::new(task, seed, Palette::Training);
-            let obs = env.observe();
-            let button = env.scene().position_of("button");
-            let near = |bounds: &SceneBounds| {
-                let p = dense_points(&obs, &DENSE_CAMERAS, bounds, &config.sampling).unwrap();
-                assert!(p.cloud.xyz.iter().all(|q| bounds.contains(q.map(f64::from))));
-                p.cloud
-                    .xyz
-                    .iter()
-                    .filter(|q| {
-                        (0..3).map(|i| (q[i] as f64 - button[i]).powi(2)).sum::<f64>()
-                            < 0.04f64.powi(2)
-                    })
-                    .count()
-            };
-            let (with_table, without) = (near(&SceneBounds::RLBENCH), near(&config.bounds));
-            assert!(with_table < 20 && without > 100, "seed {seed}: {with_table} -> {without}");
-        }
-        // The flat target squares on the table stay in the cloud.
-        let task = task_by_name("slide_block_to_color_target").unwrap();
-        let env = DenseEnv::new(task, 100_000, Palette::Training);
-        let target = env.scene().position_of("target");
-        let obs = env.observe();
-        let p = dense_points(&obs, &DENSE_CAMERAS, &config.bounds, &config.sampling).unwrap();
-        let on_target = p.cloud.xyz.iter().filter(|q| {
-            (q[0] as f64 - target[0]).abs() < 0.05 && (q[1] as f64 - target[1]).abs() < 0.05
-        });
-        assert!(on_target.count() > 20, "the green square keeps its points");
-    }
 
     #[test]
     fn the_end_effector_frame_round_trips_and_puts_the_gripper_at_the_origin() {

@@ -237,4 +237,42 @@ mod tests {
             base[0]
         );
     }
+
+    #[test]
+    fn table_is_cropped_and_the_points_go_to_the_objects() {
+        use crate::policy::dense_input::{dense_bounds, dense_points};
+        use crate::sim::task_by_name;
+        let task = task_by_name("push_button").unwrap();
+        let config = crate::policy::PolicyConfig::dense(crate::model::SgrV2Config::tiny());
+        assert_eq!(config.bounds, dense_bounds());
+        for seed in 100_000..100_004 {
+            let env = DenseEnv::new(task, seed, Palette::Training);
+            let obs = env.observe();
+            let button = env.scene().position_of("button");
+            let near = |bounds: &SceneBounds| {
+                let p = dense_points(&obs, &DENSE_CAMERAS, bounds, &config.sampling).unwrap();
+                assert!(p.cloud.xyz.iter().all(|q| bounds.contains(q.map(f64::from))));
+                p.cloud
+                    .xyz
+                    .iter()
+                    .filter(|q| {
+                        (0..3).map(|i| (q[i] as f64 - button[i]).powi(2)).sum::<f64>()
+                            < 0.04f64.powi(2)
+                    })
+                    .count()
+            };
+            let (with_table, without) = (near(&SceneBounds::RLBENCH), near(&config.bounds));
+            assert!(with_table < 20 && without > 100, "seed {seed}: {with_table} -> {without}");
+        }
+        // The flat target squares on the table stay in the cloud.
+        let task = task_by_name("slide_block_to_color_target").unwrap();
+        let env = DenseEnv::new(task, 100_000, Palette::Training);
+        let target = env.scene().position_of("target");
+        let obs = env.observe();
+        let p = dense_points(&obs, &DENSE_CAMERAS, &config.bounds, &config.sampling).unwrap();
+        let on_target = p.cloud.xyz.iter().filter(|q| {
+            (q[0] as f64 - target[0]).abs() < 0.05 && (q[1] as f64 - target[1]).abs() < 0.05
+        });
+        assert!(on_target.count() > 20, "the green square keeps its points");
+    }
 }
