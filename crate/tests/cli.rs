@@ -402,6 +402,62 @@ fn train_and_eval_take_dense_control_and_refuse_keyframe_options_for_it() {
 }
 
 #[test]
+fn eval_trace_writes_every_dense_step_and_refuses_a_keyframe_policy() {
+    let trace = std::env::temp_dir().join(format!("sgrv2-cli-trace-{}.jsonl", std::process::id()));
+    let model =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target_dense");
+    let eval = ["eval", "--model", model.to_str().unwrap(), "--task", "reach_target"];
+    let options = ["--episodes", "1", "--heldout", "1", "--json", "--trace"];
+    let out = sgrv2(&[&eval[..], &options[..], &[trace.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let episode = &report["policies"][0]["closed_loop"]["episodes"][0];
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len() as u64, episode["steps"].as_u64().unwrap());
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row["step"].as_u64(), Some(k as u64 + 1));
+        assert_eq!(row["seed"], episode["seed"]);
+        assert!(row["model"].as_str().unwrap().ends_with("reach_target_dense"));
+        let objects = row["objects"].as_array().unwrap();
+        assert!(objects.iter().any(|o| o["name"] == "target"), "{row}");
+    }
+    let last = rows.last().unwrap();
+    assert_eq!(last["success"], episode["success"]);
+    // The gripper moves as the actions say: a step's start is the last one's start plus its motion.
+    let moved = |k: usize| {
+        let p = |r: &serde_json::Value| -> Vec<f64> {
+            r["gripper_position"].as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect()
+        };
+        let (a, b) = (p(&rows[k]), p(&rows[k + 1]));
+        (0..3).map(|i| (b[i] - a[i]).powi(2)).sum::<f64>().sqrt()
+    };
+    let action = |k: usize| {
+        let t = rows[k]["action"]["translation"].as_array().unwrap();
+        t.iter().map(|c| c.as_f64().unwrap().powi(2)).sum::<f64>().sqrt().min(0.03)
+    };
+    assert!((moved(0) - action(0)).abs() < 1e-6, "{} against {}", moved(0), action(0));
+    let _ = std::fs::remove_file(&trace);
+    // A keyframe policy has no dense steps to trace.
+    let keyframe =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target");
+    let refused = sgrv2(&[
+        "eval",
+        "--model",
+        keyframe.to_str().unwrap(),
+        "--task",
+        "reach_target",
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--trace"));
+}
+
+#[test]
 fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
     let models = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models");
     let dir = std::env::temp_dir().join(format!("sgrv2-site-{}", std::process::id()));

@@ -6,6 +6,7 @@
 //! page's stepwise run one step per click), its synchronous form driving it with [`read_sync`].
 
 use super::closed_loop::{ClosedLoopReport, EpisodeOutcome};
+use super::dense_trace::TraceStep;
 use crate::data::Observation;
 use crate::policy::{DensePolicy, DensePrediction, PolicyError, read_sync};
 use crate::sim::{DenseEnv, Palette, StepResult, Task};
@@ -75,17 +76,7 @@ impl DenseEpisode {
     }
 }
 
-/// Runs the dense episode of `task` at `seed` to its end (synchronous reads).
-pub fn run_dense_episode(
-    policy: &DensePolicy,
-    task: &'static dyn Task,
-    seed: u64,
-    palette: Palette,
-) -> Result<EpisodeOutcome, PolicyError> {
-    read_sync(run_dense_episode_async(policy, task, seed, palette))
-}
-
-/// [`run_dense_episode`] with asynchronous reads.
+/// Runs the dense episode of `task` at `seed` to its end (asynchronous reads: the page's evaluator).
 pub async fn run_dense_episode_async(
     policy: &DensePolicy,
     task: &'static dyn Task,
@@ -101,17 +92,27 @@ pub async fn run_dense_episode_async(
     }
 }
 
-/// Runs `policy` on `task` for every seed of `seeds`, calling `progress(done, total)` after each.
+/// Runs `policy` on `task` for every seed of `seeds`, calling `on_step` with every step's record and
+/// `progress(done, total)` after each episode.
 pub fn dense_closed_loop(
     policy: &DensePolicy,
     task: &'static dyn Task,
     seeds: &[u64],
     palette: Palette,
+    mut on_step: impl FnMut(&TraceStep),
     mut progress: impl FnMut(usize, usize),
 ) -> Result<ClosedLoopReport, PolicyError> {
     let mut episodes = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
-        episodes.push(run_dense_episode(policy, task, seed, palette)?);
+        let mut episode = DenseEpisode::new(task, seed, palette);
+        let outcome = loop {
+            let step = episode.step(policy)?;
+            on_step(&TraceStep::new(seed, &step, episode.env()));
+            if let Some(outcome) = episode.outcome.take() {
+                break outcome;
+            }
+        };
+        episodes.push(outcome);
         progress(i + 1, seeds.len());
     }
     Ok(ClosedLoopReport::new(task, palette, episodes))

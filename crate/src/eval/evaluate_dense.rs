@@ -5,13 +5,14 @@
 use super::closed_loop::ClosedLoopReport;
 use super::dense_closed_loop::dense_closed_loop;
 use super::dense_offline::{DenseOfflineReport, dense_offline};
+use super::dense_trace::TraceStep;
 use super::evaluate::{
     EvalError, EvalProgress, EvalSettings, evaluation_inputs, success_and_spread,
 };
 use crate::policy::DensePolicy;
 use burn::prelude::*;
 use serde::Serialize;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// One dense policy's results.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -37,20 +38,27 @@ pub struct DenseEvalReport {
     pub policies: Vec<DensePolicyReport>,
 }
 
-/// Evaluates the dense model folders `models` with `settings` on `device`, reporting `progress`.
+/// Evaluates the dense model folders `models` with `settings` on `device`, reporting `progress`
+/// and giving `on_step` every closed-loop step of every model.
 pub fn evaluate_dense(
     models: &[PathBuf],
     settings: &EvalSettings,
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
+    mut on_step: impl FnMut(&Path, &TraceStep),
 ) -> Result<DenseEvalReport, EvalError> {
     let (task, heldout, seeds) = evaluation_inputs(settings, models.len())?;
     let mut policies = Vec::new();
     for dir in models {
         let policy = DensePolicy::load_dir(dir, device)?;
-        let closed = dense_closed_loop(&policy, task, &seeds, settings.palette, |done, total| {
-            progress(EvalProgress { model: dir, episode: done, episodes: total })
-        })?;
+        let closed = dense_closed_loop(
+            &policy,
+            task,
+            &seeds,
+            settings.palette,
+            |step| on_step(dir, step),
+            |done, total| progress(EvalProgress { model: dir, episode: done, episodes: total }),
+        )?;
         let offline = dense_offline(&policy, &heldout)?;
         policies.push(DensePolicyReport {
             model: dir.display().to_string(),

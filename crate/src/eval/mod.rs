@@ -5,6 +5,7 @@
 pub mod closed_loop;
 pub mod dense_closed_loop;
 pub mod dense_offline;
+pub mod dense_trace;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod evaluate;
 #[cfg(not(target_arch = "wasm32"))]
@@ -14,10 +15,9 @@ pub mod offline;
 pub use closed_loop::{
     ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, EpisodeOutcome, closed_loop, run_episode,
 };
-pub use dense_closed_loop::{
-    DenseEpisode, DenseStep, dense_closed_loop, run_dense_episode, run_dense_episode_async,
-};
+pub use dense_closed_loop::{DenseEpisode, DenseStep, dense_closed_loop, run_dense_episode_async};
 pub use dense_offline::{DenseOfflineReport, dense_offline};
+pub use dense_trace::{TraceStep, TracedObject};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};
 #[cfg(not(target_arch = "wasm32"))]

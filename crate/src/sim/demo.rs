@@ -6,12 +6,15 @@
 //! frame (then that frame is), segments of at least 6 frames keep stops clear of the heuristic's
 //! 4-frame buffer, and the last frame ends the last motion.
 
+use super::detours::{Detour, with_detours};
 use super::env::{FrameSignals, observation};
 use super::motion::{actuate, move_to};
 use super::scene::Scene;
 use super::tasks::{Palette, Task, Waypoint, reset};
 use crate::data::{Episode, Observation};
 use crate::geometry::SceneBounds;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 /// Joint speed recorded while the arm moves (above the heuristic's 0.1).
@@ -68,15 +71,41 @@ pub fn record_demonstration(
     record_in_scene(task, seed, reset(task, seed, Palette::Training), render)
 }
 
+/// Records the expert of `task` on the scene of `seed` with a detour before each grasp
+/// ([`super::detours`], drawn from a generator seeded by `seed`); with `render` false, without
+/// camera views.
+pub fn demonstrate_with_detours(
+    task: &'static dyn Task,
+    seed: u64,
+    detour: &Detour,
+    render: bool,
+) -> Result<Demonstration, DemoError> {
+    let scene = reset(task, seed, Palette::Training);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let waypoints = with_detours(&task.expert(&scene), detour, &mut rng);
+    record_waypoints(task, seed, scene, waypoints, render)
+}
+
 /// Records the expert of `task` on `scene`, the scene of `seed` as a study changed it (the episode
 /// and any error are named by `seed`).
 pub fn record_in_scene(
     task: &'static dyn Task,
     seed: u64,
-    mut scene: Scene,
+    scene: Scene,
     render: bool,
 ) -> Result<Demonstration, DemoError> {
     let waypoints = task.expert(&scene);
+    record_waypoints(task, seed, scene, waypoints, render)
+}
+
+/// Records `waypoints` executed on `scene` as a demonstration of `task` at `seed`.
+fn record_waypoints(
+    task: &'static dyn Task,
+    seed: u64,
+    mut scene: Scene,
+    waypoints: Vec<Waypoint>,
+    render: bool,
+) -> Result<Demonstration, DemoError> {
     let name = format!("{} seed {seed}", task.name());
     let mut frames: Vec<Observation> = Vec::new();
     let record = |scene: &Scene, speed: f64, ignore: bool, frames: &mut Vec<Observation>| {

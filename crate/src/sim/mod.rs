@@ -7,6 +7,7 @@
 
 pub mod demo;
 pub mod dense_env;
+pub mod detours;
 pub mod env;
 pub mod motion;
 pub mod palette;
@@ -19,8 +20,9 @@ pub mod shapes;
 pub mod sheet;
 pub mod tasks;
 
-pub use demo::{DemoError, Demonstration, demonstrate};
+pub use demo::{DemoError, Demonstration, demonstrate, demonstrate_with_detours};
 pub use dense_env::DenseEnv;
+pub use detours::Detour;
 pub use env::{Env, StepResult};
 pub use palette::Palette;
 pub use tasks::{ExpertYaw, Task, Waypoint, all_tasks, task_by_name};

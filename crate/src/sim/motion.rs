@@ -26,7 +26,7 @@ const ALIGNMENT: f64 = 1.16;
 /// Why a motion stopped short.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Blocked {
-    /// The keyframe lies outside the workspace.
+    /// The motion would end outside the workspace (a keyframe, or a dense step).
     OutOfReach,
     /// The gripper would touch this object.
     Collision(String),
@@ -35,7 +35,7 @@ pub enum Blocked {
 impl std::fmt::Display for Blocked {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Blocked::OutOfReach => write!(f, "the keyframe is outside the workspace"),
+            Blocked::OutOfReach => write!(f, "the motion would end outside the workspace"),
             Blocked::Collision(name) => write!(f, "the gripper would hit `{name}`"),
         }
     }

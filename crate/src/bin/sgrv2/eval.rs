@@ -4,15 +4,18 @@
 //! evaluated the dense way (their own closed loop and offline errors). A table, or `--json`.
 
 use crate::options::{BackendArg, ModelArg};
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::eval::{
-    DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, evaluate,
+    DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, TraceStep, evaluate,
     evaluate_dense,
 };
 use sgrv2::policy::{Control, PolicyConfig, PolicySource};
 use sgrv2::sim::Palette;
 use sgrv2::train::last_checkpoints;
-use std::path::PathBuf;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `sgrv2 eval`.
 #[derive(clap::Args)]
@@ -44,6 +47,10 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Dense policies: also write every closed-loop step to this file, one JSON object a line (the
+    /// model, seed, step, the gripper's pose, the action, what blocked it, every object's place).
+    #[arg(long)]
+    trace: Option<PathBuf>,
     #[command(flatten)]
     backend: BackendArg,
 }
@@ -163,23 +170,63 @@ fn dense_folders(models: &[PolicySource]) -> anyhow::Result<Option<Vec<PathBuf>>
     }
 }
 
+/// A line of `--trace`: the model folder and the step.
+#[derive(serde::Serialize)]
+struct TraceRow<'a> {
+    model: String,
+    #[serde(flatten)]
+    step: &'a TraceStep,
+}
+
 /// Evaluates the dense model folders `dirs` with `settings` on `backend`, with a progress bar
-/// unless `quiet`.
+/// unless `quiet`, writing every step to `trace` when given (JSON lines).
 pub fn evaluate_dense_with_progress(
     dirs: &[PathBuf],
     settings: &EvalSettings,
     backend: &BackendArg,
     quiet: bool,
+    trace: Option<&Path>,
 ) -> anyhow::Result<DenseEvalReport> {
     let bar = EpisodeBar::new(settings.episodes, quiet);
-    let report = evaluate_dense(dirs, settings, &backend.device()?, |p| bar.show(p))?;
+    let mut file = match trace {
+        Some(path) => Some(BufWriter::new(
+            File::create(path).with_context(|| format!("{}: cannot create", path.display()))?,
+        )),
+        None => None,
+    };
+    let mut written: std::io::Result<()> = Ok(());
+    let report = evaluate_dense(
+        dirs,
+        settings,
+        &backend.device()?,
+        |p| bar.show(p),
+        |model, step| {
+            if let (Some(out), Ok(())) = (file.as_mut(), &written) {
+                let row = TraceRow { model: model.display().to_string(), step };
+                written = serde_json::to_writer(&mut *out, &row)
+                    .map_err(std::io::Error::from)
+                    .and_then(|()| writeln!(out));
+            }
+        },
+    )?;
     bar.0.finish_and_clear();
+    if let (Some(path), Some(mut out)) = (trace, file) {
+        written
+            .and_then(|()| out.flush())
+            .with_context(|| format!("{}: cannot write", path.display()))?;
+    }
     Ok(report)
 }
 
 /// `sgrv2 eval` of dense-control model folders.
 fn run_dense(dirs: &[PathBuf], settings: &EvalSettings, args: &Args) -> anyhow::Result<()> {
-    let r = evaluate_dense_with_progress(dirs, settings, &args.backend, args.json)?;
+    let r = evaluate_dense_with_progress(
+        dirs,
+        settings,
+        &args.backend,
+        args.json,
+        args.trace.as_deref(),
+    )?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());
@@ -235,6 +282,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     if let Some(dirs) = dense_folders(&models)? {
         return run_dense(&dirs, &settings, args);
+    }
+    if args.trace.is_some() {
+        anyhow::bail!("--trace is for dense policies; a keyframe policy's episode is in the page");
     }
     let report = evaluate_with_progress(&models, &settings, &args.backend, args.json)?;
     if args.json {

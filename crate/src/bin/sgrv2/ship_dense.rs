@@ -164,11 +164,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings =
         EvalSettings { heldout: args.heldout, ..EvalSettings::new(&args.task, args.episodes) };
     let model =
-        evaluate_dense_with_progress(&[run.join("model")], &settings, &args.backend, false)?;
+        evaluate_dense_with_progress(&[run.join("model")], &settings, &args.backend, false, None)?;
     let settings =
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
     let last = last_checkpoints(&run, 5)?;
-    let last_5_checkpoints = evaluate_dense_with_progress(&last, &settings, &args.backend, false)?;
+    let last_5_checkpoints =
+        evaluate_dense_with_progress(&last, &settings, &args.backend, false, None)?;
     let task = crate::options::task(&args.task)?;
     let random_action_successes = (EVAL_SEED_OFFSET..EVAL_SEED_OFFSET + RANDOM_EPISODES)
         .filter(|&seed| random_rollout(task, seed).success)

@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::PolicyConfig;
-use sgrv2::sim::{demonstrate, task_by_name};
+use sgrv2::sim::{Detour, demonstrate, demonstrate_with_detours, task_by_name};
 use sgrv2::train::plot::{Series, line_chart, smooth};
 use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train_on};
 use std::path::{Path, PathBuf};
@@ -120,6 +120,10 @@ pub struct Args {
     /// `policy::dense_input::dense_bounds`).
     #[arg(long)]
     keep_table: bool,
+    /// Dense control: demonstrations with a detour before each grasp, off the path and back
+    /// (`sim::detours`), so that they show corrections.
+    #[arg(long)]
+    pub(crate) detours: bool,
     /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
     /// perturbation and turns nothing).
     #[arg(long)]
@@ -186,6 +190,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_augmentation: false,
         no_demo_augmentation: false,
         keep_table: false,
+        detours: false,
         perturb_yaw: None,
         perturb_translation: None,
         dense_temperature: None,
@@ -314,6 +319,7 @@ impl Args {
             ("no-augmentation", self.no_augmentation),
             ("no-demo-augmentation", self.no_demo_augmentation),
             ("keep-table", self.keep_table),
+            ("detours", self.detours),
             ("resume", self.resume),
         ] {
             if set {
@@ -355,6 +361,9 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
         anyhow::bail!(
             "--keep-table is a dense-control option (keyframe control always sees the table)"
         );
+    }
+    if args.detours {
+        anyhow::bail!("--detours is a dense-control option (keyframe samples skip the motions)");
     }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
@@ -434,17 +443,35 @@ fn dense_train_config(
     Ok(config)
 }
 
-/// The demonstrations these arguments name.
+/// The demonstrations these arguments name; with `detours`, the suite's with a detour before each
+/// grasp (a clean one where the detour is blocked or the task fails).
 pub fn demonstrations(
     task: Option<&str>,
     data: Option<&Path>,
     demos: u64,
     seed: u64,
+    detours: bool,
 ) -> anyhow::Result<Vec<Episode>> {
+    if detours && task.is_none() {
+        anyhow::bail!("--detours records the suite's demonstrations: give --task");
+    }
     match (task, data) {
         (Some(name), None) => {
             let task = crate::options::task(name)?;
-            (0..demos).map(|k| Ok(demonstrate(task, seed + k)?.episode)).collect()
+            (0..demos)
+                .map(|k| {
+                    if detours {
+                        match demonstrate_with_detours(task, seed + k, &Detour::GRASP, true) {
+                            Ok(d) if d.success => return Ok(d.episode),
+                            _ => eprintln!(
+                                "{name} seed {}: the detour fails, recorded without",
+                                seed + k
+                            ),
+                        }
+                    }
+                    Ok(demonstrate(task, seed + k)?.episode)
+                })
+                .collect()
         }
         (None, Some(dir)) => {
             let files = FileMap::from_dir(dir)?;
@@ -486,8 +513,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         return super::train_dense::run(args, &config);
     }
     let device = args.backend.device()?;
-    let episodes =
-        demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;
+    let episodes = demonstrations(
+        args.task.as_deref(),
+        args.data.as_deref(),
+        args.demos,
+        args.demo_seed,
+        false,
+    )?;
     if let (YawLabel::Expert, None) = (args.yaw_label, &args.task) {
         // --data: the label rule of the episodes' suite task, when they all name the same one.
         let mut tasks = episodes.iter().map(|e| e.task.as_deref().and_then(task_by_name));

@@ -28,8 +28,13 @@ fn loss_curve(log: &[DenseStepLog], title: &str) -> String {
 
 /// Runs `sgrv2 train --control dense` with `config` (from [`super::train::train_config`]).
 pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
-    let episodes =
-        demonstrations(args.task.as_deref(), args.data.as_deref(), args.demos, args.demo_seed)?;
+    let episodes = demonstrations(
+        args.task.as_deref(),
+        args.data.as_deref(),
+        args.demos,
+        args.demo_seed,
+        args.detours,
+    )?;
     let set = DenseTrainingSet::new(episodes, config.policy.bounds);
     let device = burn::prelude::Device::flex();
     eprintln!(
@@ -44,7 +49,7 @@ pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
     let data = match (&args.task, &args.data) {
         (Some(task), _) => serde_json::json!({
-            "task": task, "demos": args.demos,
+            "task": task, "demos": args.demos, "detours": args.detours,
             "demo_seeds": (args.demo_seed..args.demo_seed + args.demos).collect::<Vec<_>>()
         }),
         (None, Some(dir)) => {
