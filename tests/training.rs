@@ -1,14 +1,19 @@
-//! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit,
+//! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit
+//! (keyframe and dense control), a seed repeats its run,
 //! and closed-loop evaluation separates a trained policy from an untrained one.
 //!
 //! burn's seeded RNG is global to the process, so the tests here take turns (`SERIAL`).
 
 use burn::prelude::*;
+use sgrv2::data::PointSampling;
 use sgrv2::eval::closed_loop;
 use sgrv2::model::SgrV2Config;
+use sgrv2::model::weights::save_dense_weights;
 use sgrv2::policy::{Policy, PolicyConfig};
 use sgrv2::sim::{Palette, demonstrate, task_by_name};
-use sgrv2::train::{Augmentation, TrainConfig, TrainingSet, train};
+use sgrv2::train::{
+    Augmentation, DenseTrainedRun, DenseTrainingSet, TrainConfig, TrainingSet, train, train_dense,
+};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -118,6 +123,42 @@ fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
     train(&reseeded, &set, &other, false, |_| {}).unwrap();
     assert!(weights(&whole) != weights(&other), "seed 1 trained the same weights as seed 0");
     for dir in [whole, cut, other] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+/// A small dense recipe: tiny with 32 head channels at 256 points, batch 2.
+fn dense_config(steps: usize, checkpoint_every: usize) -> TrainConfig {
+    let mut network = SgrV2Config::tiny();
+    network.head_channels = 32;
+    let mut policy = PolicyConfig::dense(network);
+    policy.network.num_points = 256;
+    policy.sampling = PointSampling { points: 256, fps_points: 300, seed: Some(0) };
+    TrainConfig { steps, batch: 2, checkpoint_every, ..TrainConfig::dense_paper(policy) }
+}
+
+#[test]
+fn dense_training_repeats_for_a_seed_and_a_resume_equals_one_run() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let task = task_by_name("reach_target").unwrap();
+    let episode = demonstrate(task, 0).unwrap().episode;
+    let set = DenseTrainingSet::new(vec![episode], sgrv2::geometry::SceneBounds::RLBENCH);
+    let config = dense_config(4, 2);
+    let (a, b, c) = (scratch("dense-a"), scratch("dense-b"), scratch("dense-c"));
+    let weights = |r: &DenseTrainedRun| save_dense_weights(&r.model).unwrap();
+    let first = train_dense(&config, &set, &a, false, |_| {}).unwrap();
+    let second = train_dense(&config, &set, &b, false, |_| {}).unwrap();
+    assert!(weights(&first) == weights(&second), "the same seed trained other weights");
+    // The same run stopped after its checkpoint at step 2, resumed.
+    train_dense(&config, &set, &c, false, |_| {}).unwrap();
+    std::fs::remove_dir_all(c.join("checkpoints").join("step_000004")).unwrap();
+    let resumed = train_dense(&config, &set, &c, true, |_| {}).unwrap();
+    assert_eq!(resumed.start, 2);
+    assert!(weights(&first) == weights(&resumed), "the resumed run trained other weights");
+    // The log's lines before the checkpoint come back from JSON (f64 text of an f32 loss).
+    let totals = |r: &DenseTrainedRun| r.log.iter().map(|l| l.total as f32).collect::<Vec<_>>();
+    assert_eq!(totals(&first), totals(&resumed));
+    for dir in [a, b, c] {
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

@@ -7,9 +7,8 @@ use super::config::TrainConfig;
 use super::dense_dataset::{DenseExample, DenseTrainingSet};
 use super::dense_loss::{DenseTarget, DenseTargets, dense_loss};
 use super::error::{TrainError, io};
-use super::run_folder::{
-    check_same_settings, checkpoint_dir, checkpoints, resume_state, save_checkpoint,
-};
+use super::run_folder::{checkpoint_dir, checkpoints, resume_state, save_checkpoint};
+use super::run_loop::{RunLog, prefetch, write_settings};
 use super::trainer::scalar;
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
@@ -22,7 +21,6 @@ use burn::store::ModuleRecord;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::Path;
 use web_time::Instant;
 
@@ -115,13 +113,7 @@ pub fn train_dense(
     }
     config.validate()?;
     config.policy.validate()?;
-    std::fs::create_dir_all(run).map_err(|e| io(run, e))?;
-    let config_path = run.join("train_config.json");
-    let config_json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
-    if resume && let Ok(text) = std::fs::read_to_string(&config_path) {
-        check_same_settings(&text, &config_json, &config_path)?;
-    }
-    std::fs::write(&config_path, config_json).map_err(|e| io(&config_path, e))?;
+    write_settings(config, run, resume)?;
     let backend = Device::flex();
     let device = backend.clone().autodiff();
     device.seed(config.seed);
@@ -142,26 +134,14 @@ pub fn train_dense(
         let (resumed_rng, resumed_log) = resume_state(run, step, |l: &DenseStepLog| l.step)?;
         (rng, log, start) = (resumed_rng, resumed_log, step);
     }
-    let log_path = run.join("log.jsonl");
-    let mut log_file = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
-    for line in &log {
-        let json = serde_json::to_string(line).map_err(|e| io(&log_path, e))?;
-        writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
-    }
+    let mut log_file = RunLog::create(run, &log)?;
     let sampling = PointSampling { seed: None, ..config.policy.sampling };
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
         let mut model = model;
-        let (sender, batches) = std::sync::mpsc::sync_channel::<Result<Batch, TrainError>>(1);
         let sampling = &sampling;
-        scope.spawn(move || {
-            for _ in start..config.steps {
-                let batch = draw_batch(config, set, sampling, &mut rng);
-                let failed = batch.is_err();
-                if sender.send(batch).is_err() || failed {
-                    break;
-                }
-            }
+        let batches = prefetch(scope, config.steps - start, move || {
+            draw_batch(config, set, sampling, &mut rng)
         });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
@@ -184,8 +164,7 @@ pub fn train_dense(
             }
             let grads = GradientsParams::from_grads(l.total.backward(), &model);
             model = optim.step(lr, model, grads);
-            let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
-            writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
+            log_file.write(&line)?;
             on_step(&line);
             log.push(line);
             if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
@@ -233,28 +212,6 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sgrv2-dense-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         dir
-    }
-
-    #[test]
-    fn the_same_seed_gives_the_same_weights_and_a_resume_the_same_as_one_run() {
-        let set = set();
-        let dir = scratch("seed");
-        let config = TrainConfig { checkpoint_every: 2, ..short_run(4) };
-        let a = train_dense(&config, &set, &dir.join("a"), false, |_| {}).unwrap();
-        let b = train_dense(&config, &set, &dir.join("b"), false, |_| {}).unwrap();
-        let weights = |r: &DenseTrainedRun| save_dense_weights(&r.model).unwrap();
-        assert_eq!(weights(&a), weights(&b));
-        // The same run stopped after its checkpoint at step 2, resumed.
-        let c_dir = dir.join("c");
-        train_dense(&config, &set, &c_dir, false, |_| {}).unwrap();
-        std::fs::remove_dir_all(checkpoint_dir(&c_dir, 4)).unwrap();
-        let c = train_dense(&config, &set, &c_dir, true, |_| {}).unwrap();
-        assert_eq!(c.start, 2);
-        assert_eq!(weights(&a), weights(&c));
-        // The log's lines before the checkpoint come back from JSON (f64 text of an f32 loss).
-        let totals = |r: &DenseTrainedRun| r.log.iter().map(|l| l.total as f32).collect::<Vec<_>>();
-        assert_eq!(totals(&a), totals(&c));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -12,6 +12,7 @@ pub mod error;
 pub mod loss;
 pub mod plot;
 pub mod run_folder;
+mod run_loop;
 pub mod semantic_cache;
 pub mod trainer;
 

@@ -8,9 +8,8 @@ use super::config::TrainConfig;
 use super::dataset::{Example, TrainingSet};
 use super::error::{TrainError, io};
 use super::loss::{Targets, loss};
-use super::run_folder::{
-    StepLog, check_same_settings, checkpoint_dir, checkpoints, resume_state, save_checkpoint,
-};
+use super::run_folder::{StepLog, checkpoint_dir, checkpoints, resume_state, save_checkpoint};
+use super::run_loop::{RunLog, prefetch, write_settings};
 use super::semantic_cache::SemanticCache;
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
@@ -23,7 +22,6 @@ use burn::prelude::*;
 use burn::store::ModuleRecord;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::io::Write;
 use std::path::Path;
 use web_time::Instant;
 
@@ -143,13 +141,7 @@ pub fn train_on(
     }
     config.validate()?;
     config.policy.validate()?;
-    std::fs::create_dir_all(run).map_err(|e| io(run, e))?;
-    let config_path = run.join("train_config.json");
-    let config_json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
-    if resume && let Ok(text) = std::fs::read_to_string(&config_path) {
-        check_same_settings(&text, &config_json, &config_path)?;
-    }
-    std::fs::write(&config_path, config_json).map_err(|e| io(&config_path, e))?;
+    write_settings(config, run, resume)?;
     let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init(&device);
@@ -165,7 +157,6 @@ pub fn train_on(
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let mut start = 0;
     let mut log: Vec<StepLog> = Vec::new();
-    let log_path = run.join("log.jsonl");
     if resume && let Some(&step) = checkpoints(run).last() {
         let dir = checkpoint_dir(run, step);
         let record = ModuleRecord::load(dir.join("model.bpk")).map_err(|e| io(&dir, e))?;
@@ -177,11 +168,7 @@ pub fn train_on(
         let (resumed_rng, resumed_log) = resume_state(run, step, |l: &StepLog| l.step)?;
         (rng, log, start) = (resumed_rng, resumed_log, step);
     }
-    let mut log_file = std::fs::File::create(&log_path).map_err(|e| io(&log_path, e))?;
-    for line in &log {
-        let json = serde_json::to_string(line).map_err(|e| io(&log_path, e))?;
-        writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
-    }
+    let mut log_file = RunLog::create(run, &log)?;
     // NOTE: the trunk's maps come from the weights just loaded (or resumed, which are the same:
     // the trunk never trains), computed once on the inner backend, in eval mode.
     let semantic = match config.policy.network.semantic_encoder {
@@ -193,18 +180,9 @@ pub fn train_on(
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
         let mut model = model;
-        // One batch ahead: the builder blocks until the step before has taken its batch.
-        let (sender, batches) = std::sync::mpsc::sync_channel::<Result<Batch, TrainError>>(1);
         let sampling = &sampling;
-        scope.spawn(move || {
-            for _ in start..config.steps {
-                let batch = draw_batch(config, set, sampling, &mut rng);
-                let failed = batch.is_err();
-                // A closed channel means the loop below has stopped (an error): stop too.
-                if sender.send(batch).is_err() || failed {
-                    break;
-                }
-            }
+        let batches = prefetch(scope, config.steps - start, move || {
+            draw_batch(config, set, sampling, &mut rng)
         });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
@@ -230,8 +208,7 @@ pub fn train_on(
             }
             let grads = GradientsParams::from_grads(l.total.backward(), &model);
             model = optim.step(lr, model, grads);
-            let json = serde_json::to_string(&line).map_err(|e| io(&log_path, e))?;
-            writeln!(log_file, "{json}").map_err(|e| io(&log_path, e))?;
+            log_file.write(&line)?;
             on_step(&line);
             log.push(line);
             if (step + 1) % config.checkpoint_every == 0 || step + 1 == config.steps {
