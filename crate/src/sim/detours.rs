@@ -7,7 +7,9 @@
 // generators. Measured first (`sgrv2 eval --trace`, README "Dense control"): pick_and_lift's shipped
 // dense model reaches the cube within 1-2 cm but turned 2-42 degrees short of its yaw, closes, and
 // then pushes against the cube's top for the rest of the episode (91-94 of 130 steps blocked): a
-// state no demonstration visits.
+// state no demonstration visits. Measured with it: 0 of 50 fresh seeds against 3 of 50 without (50
+// demonstrations, 4,000 steps); the policy does not read the cube's yaw at all (docs/studies/
+// rotation.md, section 17), so the corrections have nothing to key on. An option for studies.
 
 use super::tasks::Waypoint;
 use crate::geometry::Quaternion;
