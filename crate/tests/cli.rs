@@ -403,7 +403,10 @@ fn train_and_eval_take_dense_control_and_refuse_keyframe_options_for_it() {
 
 #[test]
 fn eval_trace_writes_every_dense_step_and_refuses_a_keyframe_policy() {
-    let trace = std::env::temp_dir().join(format!("sgrv2-cli-trace-{}.jsonl", std::process::id()));
+    // In a folder that does not exist yet: the command makes it.
+    let folder = std::env::temp_dir().join(format!("sgrv2-cli-trace-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&folder);
+    let trace = folder.join("steps.jsonl");
     let model =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target_dense");
     let eval = ["eval", "--model", model.to_str().unwrap(), "--task", "reach_target"];
@@ -440,7 +443,7 @@ fn eval_trace_writes_every_dense_step_and_refuses_a_keyframe_policy() {
         t.iter().map(|c| c.as_f64().unwrap().powi(2)).sum::<f64>().sqrt().min(0.03)
     };
     assert!((moved(0) - action(0)).abs() < 1e-6, "{} against {}", moved(0), action(0));
-    let _ = std::fs::remove_file(&trace);
+    let _ = std::fs::remove_dir_all(&folder);
     // A keyframe policy has no dense steps to trace.
     let keyframe =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target");

@@ -189,9 +189,15 @@ pub fn evaluate_dense_with_progress(
 ) -> anyhow::Result<DenseEvalReport> {
     let bar = EpisodeBar::new(settings.episodes, quiet);
     let mut file = match trace {
-        Some(path) => Some(BufWriter::new(
-            File::create(path).with_context(|| format!("{}: cannot create", path.display()))?,
-        )),
+        Some(path) => {
+            if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
+                std::fs::create_dir_all(folder)
+                    .with_context(|| format!("{}: cannot create", folder.display()))?;
+            }
+            let created =
+                File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
+            Some(BufWriter::new(created))
+        }
         None => None,
     };
     let mut written: std::io::Result<()> = Ok(());
