@@ -27,5 +27,8 @@ case "$target" in
   *) echo "unknown target $target" >&2; exit 2 ;;
 esac
 cd crate
-RUSTC_BOOTSTRAP=1 cargo fuzz run "$target" "$work/corpus/$target" "$work/seeds/$target" -- \
+# The checkpoint reader's target needs the network feature (burn: a longer first build).
+features=()
+if [ "$target" = torch_checkpoint ]; then features=(--features torch); fi
+RUSTC_BOOTSTRAP=1 cargo fuzz run "${features[@]}" "$target" "$work/corpus/$target" "$work/seeds/$target" -- \
   -max_total_time="$seconds" -print_final_stats=1 -rss_limit_mb=4096
