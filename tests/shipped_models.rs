@@ -92,7 +92,8 @@ fn every_dense_model_s_card_reproduces_and_beats_random_actions() {
         let seeds: Vec<u64> =
             episodes.iter().take(DENSE_RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         let report =
-            dense_closed_loop(&policy, task, &seeds, Palette::Training, |_| {}, |_, _| {}).unwrap();
+            dense_closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}, |_, _| {})
+                .unwrap();
         assert_outcomes_match(&name, &report.episodes, episodes);
     }
 }

@@ -6,7 +6,6 @@
 //! page's stepwise run one step per click), its synchronous form driving it with [`read_sync`].
 
 use super::closed_loop::{ClosedLoopReport, EpisodeOutcome};
-use super::dense_trace::TraceStep;
 use crate::data::Observation;
 use crate::policy::{DensePolicy, DensePrediction, PolicyError, read_sync};
 use crate::sim::{DenseEnv, Palette, StepResult, Task};
@@ -76,43 +75,44 @@ impl DenseEpisode {
     }
 }
 
-/// Runs the dense episode of `task` at `seed` to its end (asynchronous reads: the page's evaluator).
+/// Runs the dense episode of `task` at `seed` to its end (asynchronous reads: the page's
+/// evaluator), calling `on_step` with the episode and each step after the step.
 pub async fn run_dense_episode_async(
     policy: &DensePolicy,
     task: &'static dyn Task,
     seed: u64,
     palette: Palette,
+    mut on_step: impl FnMut(&DenseEpisode, &DenseStep),
 ) -> Result<EpisodeOutcome, PolicyError> {
     let mut episode = DenseEpisode::new(task, seed, palette);
     loop {
-        episode.step_async(policy).await?;
+        let step = episode.step_async(policy).await?;
+        on_step(&episode, &step);
         if let Some(outcome) = episode.outcome.take() {
             return Ok(outcome);
         }
     }
 }
 
-/// Runs `policy` on `task` for every seed of `seeds`, calling `on_step` with every step's record and
-/// `progress(done, total)` after each episode.
+/// Runs `policy` on `task` for every seed of `seeds` (synchronous reads), calling `on_step` after
+/// every step and `progress(done, total)` after each episode.
 pub fn dense_closed_loop(
     policy: &DensePolicy,
     task: &'static dyn Task,
     seeds: &[u64],
     palette: Palette,
-    mut on_step: impl FnMut(&TraceStep),
+    mut on_step: impl FnMut(&DenseEpisode, &DenseStep),
     mut progress: impl FnMut(usize, usize),
 ) -> Result<ClosedLoopReport, PolicyError> {
     let mut episodes = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
-        let mut episode = DenseEpisode::new(task, seed, palette);
-        let outcome = loop {
-            let step = episode.step(policy)?;
-            on_step(&TraceStep::new(seed, &step, episode.env()));
-            if let Some(outcome) = episode.outcome.take() {
-                break outcome;
-            }
-        };
-        episodes.push(outcome);
+        episodes.push(read_sync(run_dense_episode_async(
+            policy,
+            task,
+            seed,
+            palette,
+            &mut on_step,
+        ))?);
         progress(i + 1, seeds.len());
     }
     Ok(ClosedLoopReport::new(task, palette, episodes))

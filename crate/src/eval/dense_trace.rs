@@ -2,9 +2,8 @@
 //! step where the gripper was, what the policy did, what came of it and where every object of the
 //! scene stood afterwards.
 
-use super::dense_closed_loop::DenseStep;
+use super::dense_closed_loop::{DenseEpisode, DenseStep};
 use crate::data::DeltaAction;
-use crate::sim::DenseEnv;
 use serde::Serialize;
 
 /// One step of a dense episode.
@@ -41,10 +40,10 @@ pub struct TracedObject {
 }
 
 impl TraceStep {
-    /// The record of `step` of the episode at `seed`, `env` being its environment after the step.
-    pub fn new(seed: u64, step: &DenseStep, env: &DenseEnv) -> Self {
+    /// The record of `step` of `episode`, taken just after the step.
+    pub fn new(episode: &DenseEpisode, step: &DenseStep) -> Self {
         let gripper = step.observation.gripper_pose;
-        let scene = env.scene();
+        let scene = episode.env().scene();
         let objects = (0..scene.objects.len())
             .map(|i| {
                 let pose = scene.object_pose(i);
@@ -56,7 +55,7 @@ impl TraceStep {
             })
             .collect();
         Self {
-            seed,
+            seed: episode.seed(),
             step: step.result.steps,
             gripper_position: gripper.position,
             gripper_euler_deg: gripper.rotation.to_euler_xyz().map(f64::to_degrees),

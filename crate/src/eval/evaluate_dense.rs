@@ -3,9 +3,8 @@
 //! checkpoints (the paper's protocol), with the same settings and spread as keyframe evaluation.
 
 use super::closed_loop::ClosedLoopReport;
-use super::dense_closed_loop::dense_closed_loop;
+use super::dense_closed_loop::{DenseEpisode, DenseStep, dense_closed_loop};
 use super::dense_offline::{DenseOfflineReport, dense_offline};
-use super::dense_trace::TraceStep;
 use super::evaluate::{
     EvalError, EvalProgress, EvalSettings, evaluation_inputs, success_and_spread,
 };
@@ -45,7 +44,7 @@ pub fn evaluate_dense(
     settings: &EvalSettings,
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
-    mut on_step: impl FnMut(&Path, &TraceStep),
+    mut on_step: impl FnMut(&Path, &DenseEpisode, &DenseStep),
 ) -> Result<DenseEvalReport, EvalError> {
     let (task, heldout, seeds) = evaluation_inputs(settings, models.len())?;
     let mut policies = Vec::new();
@@ -56,7 +55,7 @@ pub fn evaluate_dense(
             task,
             &seeds,
             settings.palette,
-            |step| on_step(dir, step),
+            |episode, step| on_step(dir, episode, step),
             |done, total| progress(EvalProgress { model: dir, episode: done, episodes: total }),
         )?;
         let offline = dense_offline(&policy, &heldout)?;

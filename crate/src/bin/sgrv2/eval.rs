@@ -206,8 +206,9 @@ pub fn evaluate_dense_with_progress(
         settings,
         &backend.device()?,
         |p| bar.show(p),
-        |model, step| {
+        |model, episode, step| {
             if let (Some(out), Ok(())) = (file.as_mut(), &written) {
+                let step = &TraceStep::new(episode, step);
                 let row = TraceRow { model: model.display().to_string(), step };
                 written = serde_json::to_writer(&mut *out, &row)
                     .map_err(std::io::Error::from)

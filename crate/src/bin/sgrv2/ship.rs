@@ -8,7 +8,7 @@ use crate::options::BackendArg;
 use crate::train;
 use crate::train::ControlArg;
 use anyhow::Context;
-use sgrv2::eval::{EVAL_SEED_OFFSET, EvalReport, EvalSettings};
+use sgrv2::eval::{DenseEvalReport, EVAL_SEED_OFFSET, EvalReport, EvalSettings};
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::{Policy, PolicySource};
 use sgrv2::sim::task_by_name;
@@ -74,22 +74,65 @@ pub(super) fn copy(from: &Path, to: &Path) -> anyhow::Result<()> {
 /// The figures every card's table gives, keyframe and dense alike.
 pub(super) struct CardFigures {
     /// Training seconds.
-    pub wall: f64,
+    wall: f64,
     /// Training steps.
-    pub steps: usize,
+    steps: usize,
     /// The shipped model's closed-loop success and its spread.
-    pub success: (f64, f64),
+    success: (f64, f64),
     /// Its closed-loop episodes (seeds from [`EVAL_SEED_OFFSET`]).
-    pub episodes: usize,
+    episodes: usize,
     /// The last checkpoints' mean success and its spread.
-    pub last_5: (f64, f64),
+    last_5: (f64, f64),
     /// Checkpoints in that mean.
-    pub checkpoints: usize,
+    checkpoints: usize,
     /// Episodes of each checkpoint.
-    pub checkpoint_episodes: usize,
+    checkpoint_episodes: usize,
+}
+
+/// What a card reads from an evaluation, keyframe or dense.
+pub(super) trait Evaluated {
+    /// The mean closed-loop success and its spread.
+    fn success(&self) -> (f64, f64);
+    /// Each policy's closed-loop episodes.
+    fn episodes(&self) -> Vec<usize>;
+}
+
+impl Evaluated for EvalReport {
+    fn success(&self) -> (f64, f64) {
+        (self.success_rate, self.success_spread)
+    }
+
+    fn episodes(&self) -> Vec<usize> {
+        self.policies.iter().map(|p| p.closed_loop.episodes.len()).collect()
+    }
+}
+
+impl Evaluated for DenseEvalReport {
+    fn success(&self) -> (f64, f64) {
+        (self.success_rate, self.success_spread)
+    }
+
+    fn episodes(&self) -> Vec<usize> {
+        self.policies.iter().map(|p| p.closed_loop.episodes.len()).collect()
+    }
 }
 
 impl CardFigures {
+    /// The figures of a run of `steps` in `wall` seconds whose model gave `model` and whose last
+    /// checkpoints gave `last`.
+    pub fn new(wall: f64, steps: usize, model: &impl Evaluated, last: &impl Evaluated) -> Self {
+        let checkpoints = last.episodes();
+        Self {
+            wall,
+            steps,
+            success: model.success(),
+            episodes: model.episodes().first().copied().unwrap_or(0),
+            last_5: last.success(),
+            checkpoints: checkpoints.len(),
+            checkpoint_episodes: checkpoints.first().copied().unwrap_or(0),
+        }
+    }
+
     /// The wall-time and closed-loop rows.
     pub fn write_rows(&self, s: &mut String) -> std::fmt::Result {
         let (wall, n) = (self.wall, self.episodes);
@@ -192,16 +235,7 @@ fn card(
          {label}; colour drop {} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
-    CardFigures {
-        wall,
-        steps: log.len(),
-        success: (m.success_rate, m.success_spread),
-        episodes: m.policies[0].closed_loop.episodes.len(),
-        last_5: (last.success_rate, last.success_spread),
-        checkpoints: last.policies.len(),
-        checkpoint_episodes: last.policies.first().map_or(0, |p| p.closed_loop.episodes.len()),
-    }
-    .write_rows(&mut s)?;
+    CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;
     writeln!(s, "| random actions | 0 of 100 episodes (the suite's test) |")?;
     for (file, hash) in hashes {
         writeln!(s, "| sha256 of `{file}` | `{hash}` |")?;

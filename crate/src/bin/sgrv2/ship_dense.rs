@@ -85,16 +85,7 @@ fn card(
          betas {:?} (direction and magnitude, rotation, open, smoothness), no augmentation, seed {} |",
         config.steps, config.batch, config.lr, config.weight_decay, BETA, config.seed
     )?;
-    CardFigures {
-        wall,
-        steps: log.len(),
-        success: (m.success_rate, m.success_spread),
-        episodes: m.policies[0].closed_loop.episodes.len(),
-        last_5: (last.success_rate, last.success_spread),
-        checkpoints: last.policies.len(),
-        checkpoint_episodes: last.policies.first().map_or(0, |p| p.closed_loop.episodes.len()),
-    }
-    .write_rows(&mut s)?;
+    CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;
     writeln!(
         s,
         "| random actions | {} of {RANDOM_EPISODES} episodes (seeds {EVAL_SEED_OFFSET}-{}) |",
