@@ -108,6 +108,12 @@ export class EngineClient {
     return this.request({ evalOffline: { model, episode } });
   }
 
+  // Request::EvalDenseOffline -> DenseOfflineRecord (dense-control models; held-out demonstrations
+  // of `task` made in the page).
+  evalDenseOffline(model, task, heldout = 1) {
+    return this.request({ evalDenseOffline: { model, task, heldout } });
+  }
+
   // Request::EvalClosedLoop -> sgrv2::eval::EpisodeOutcome ({seed, success, steps, blocked}).
   evalClosedLoop(model, task, seed, palette = 'training') {
     return this.request({ evalClosedLoop: { model, task, seed, palette } });

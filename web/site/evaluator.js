@@ -2,8 +2,9 @@
 // of web/src/protocol.rs) and over N fresh closed-loop seeds of its task (from the manifest's
 // `evalSeedOffset`, the seeds `sgrv2 eval` uses; an `EpisodeOutcome` each), with a progress bar, a
 // table in the paper's style, a chart, and JSON / CSV downloads. A dense-control model runs the
-// dense closed loop on the same seeds; its offline errors are not computed here (the sample
-// episode's keyframe errors are keyframe-only), and its row says so.
+// dense closed loop on the same seeds, and its offline errors (direction, step length, turn, open
+// state; a `DenseOfflineRecord`) are measured on held-out demonstrations of its task that the
+// page's expert makes (seeds from 200,000, as `sgrv2 eval`), not on the sample episode.
 import { $ } from './dom.js';
 import { showProgress } from './fetch.js';
 
@@ -25,8 +26,8 @@ export class Evaluator {
     $('eval-csv').addEventListener('click', () => this.download('csv'));
   }
 
-  // options: {models: 'selected' | 'all', seeds: N, colours: 'training' | 'unseen'}; defaults from
-  // the form.
+  // options: {models: 'selected' | 'all', seeds: N, colours: 'training' | 'unseen', heldout: K
+  // (held-out demonstrations for a dense model's offline errors)}; defaults from the form.
   run(options = {}) {
     const { api, manifest, status, tasks } = this.page;
     const firstSeed = manifest.evalSeedOffset;
@@ -35,24 +36,29 @@ export class Evaluator {
     if (!['training', 'unseen'].includes(colours)) return Promise.reject(new Error(`colours ${JSON.stringify(colours)}: unknown; give training or unseen`));
     const seeds = Math.max(1, Math.min(200, Math.floor(options.seeds ?? Number($('eval-seeds').value) ?? 5)));
     if (!Number.isFinite(seeds)) return Promise.reject(new Error(`closed-loop seeds: ${$('eval-seeds').value} is not a number`));
+    const heldout = Math.max(1, Math.min(20, Math.floor(options.heldout ?? Number($('eval-heldout').value) ?? 1)));
+    if (!Number.isFinite(heldout)) return Promise.reject(new Error(`held-out demonstrations: ${$('eval-heldout').value} is not a number`));
     const selected = which === 'all' ? tasks.allModels() : [{ task: api.task, model: api.model }];
     return status.action(async () => {
       const progress = $('eval-progress');
-      const offlineOf = ({ task, model }) => !tasks.isDense(task, model);
-      const total = selected.length * seeds + selected.filter(offlineOf).length;
+      const total = selected.length * (seeds + 1);
       let done = 0;
       const rows = [];
       const started = performance.now();
       for (const { task, model } of selected) {
         showProgress(progress, done, total, `${model}: loading`);
         const sample = await tasks.ensureModel(task, model);
-        const dense = !offlineOf({ task, model });
+        const dense = tasks.isDense(task, model);
         let offline = { overall: null, perKeyframe: [] };
-        if (!dense) {
+        let denseOffline = null;
+        if (dense) {
+          showProgress(progress, done, total, `${model}: offline errors on ${heldout} held-out demonstration${heldout === 1 ? '' : 's'} of ${task}`);
+          denseOffline = await this.page.engine.evalDenseOffline(model, task, heldout);
+        } else {
           showProgress(progress, done, total, `${model}: offline errors on the sample episode`);
           offline = await this.page.engine.evalOffline(model, sample.id);
-          done += 1;
         }
+        done += 1;
         const episodes = [];
         for (let k = 0; k < seeds; k++) {
           showProgress(progress, done, total, `${model}: closed-loop seed ${firstSeed + k} (${k + 1} of ${seeds})`);
@@ -60,13 +66,14 @@ export class Evaluator {
           done += 1;
         }
         const successes = episodes.filter((e) => e.success).length;
-        rows.push({ task, model, control: dense ? 'dense' : 'keyframe', successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe });
+        rows.push({ task, model, control: dense ? 'dense' : 'keyframe', successRate: successes / seeds, seeds: episodes.map((e) => e.seed), episodes, offline: offline.overall, perKeyframe: offline.perKeyframe, denseOffline });
       }
       showProgress(progress, total, total, `done in ${((performance.now() - started) / 1000).toFixed(1)} s`);
       this.results = {
         backend: api.backend,
         seedsPerTask: seeds,
         colours,
+        heldout,
         firstSeed,
         average: rows.reduce((s, r) => s + r.successRate, 0) / rows.length,
         tasks: rows,
@@ -89,9 +96,10 @@ export class Evaluator {
     for (const row of r.tasks) {
       const tr = document.createElement('tr');
       const o = row.offline;
+      const d = row.denseOffline;
       const offline = o
         ? [`${(o.positionErrorM * 100).toFixed(1)} cm`, `${o.rotationErrorDeg.toFixed(1)}°`, `${(o.gripperAccuracy * 100).toFixed(0)} %`, `${(o.collisionAccuracy * 100).toFixed(0)} %`]
-        : ['dense control: closed loop only', '', '', ''];
+        : [`direction ${d.directionErrorDeg.toFixed(1)}° · step ${d.magnitudeErrorMm.toFixed(2)} mm`, `turn ${d.rotationErrorDeg.toFixed(2)}° a step`, `open ${(d.openAccuracy * 100).toFixed(0)} %`, '—'];
       for (const cell of [row.model, (row.successRate * 100).toFixed(0), ...offline]) {
         tr.append(Object.assign(document.createElement('td'), { textContent: cell }));
       }
@@ -104,7 +112,7 @@ export class Evaluator {
     }
     table.append(avg);
     const caption = document.createElement('caption');
-    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per model (from ${r.firstSeed}, ${r.colours} distractor colours); offline errors on the sample episode (keyframe models); ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
+    caption.textContent = `Success over ${r.seedsPerTask} closed-loop seeds per model (from ${r.firstSeed}, ${r.colours} distractor colours); offline errors on the sample episode (keyframe models), or per step on ${r.heldout} held-out demonstration${r.heldout === 1 ? '' : 's'} of the task from seed 200000 (dense models); ${r.backend === 'webgpu' ? 'WebGPU' : 'CPU'}.`;
     table.prepend(caption);
     $('eval-results').replaceChildren(table, this.chart());
     $('eval-downloads').hidden = false;
@@ -132,12 +140,13 @@ export class Evaluator {
     if (kind === 'json') {
       text = JSON.stringify(this.results, null, 2);
     } else {
-      const lines = ['task,model,control,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy'];
+      const lines = ['task,model,control,success_rate,seeds,position_error_m,rotation_error_deg,gripper_accuracy,collision_accuracy,dense_direction_error_deg,dense_step_error_mm,dense_turn_error_deg,dense_open_accuracy'];
       for (const r of this.results.tasks) {
         const o = r.offline ?? {};
-        lines.push([r.task, r.model, r.control, r.successRate, r.seeds.length, o.positionErrorM ?? '', o.rotationErrorDeg ?? '', o.gripperAccuracy ?? '', o.collisionAccuracy ?? ''].join(','));
+        const d = r.denseOffline ?? {};
+        lines.push([r.task, r.model, r.control, r.successRate, r.seeds.length, o.positionErrorM ?? '', o.rotationErrorDeg ?? '', o.gripperAccuracy ?? '', o.collisionAccuracy ?? '', d.directionErrorDeg ?? '', d.magnitudeErrorMm ?? '', d.rotationErrorDeg ?? '', d.openAccuracy ?? ''].join(','));
       }
-      lines.push(`average,,,${this.results.average},,,,,`);
+      lines.push(`average,,,${this.results.average},,,,,,,,,`);
       text = `${lines.join('\n')}\n`;
     }
     const blob = new Blob([text], { type: kind === 'json' ? 'application/json' : 'text/csv' });

@@ -20,7 +20,7 @@ use crate::engine;
 use js_sys::{Float32Array, Uint8Array};
 use serde::{Deserialize, Serialize};
 use sgrv2::data::BoundsFit;
-use sgrv2::eval::{KeyframeError, KeyframeMetrics, OfflineReport};
+use sgrv2::eval::{DenseOfflineReport, KeyframeError, KeyframeMetrics, OfflineReport};
 use sgrv2::geometry::SceneBounds;
 use sgrv2::policy::{Control, StageTimings};
 use sgrv2::sim::{Palette, StepResult};
@@ -128,6 +128,17 @@ pub enum Request {
         model: String,
         /// The episode's id.
         episode: String,
+    },
+    /// A dense-control model's offline errors on the suite's held-out demonstrations of a task
+    /// (seeds from 200,000, made by the expert in the page, as `sgrv2 eval` makes them); a
+    /// keyframe model is refused, naming it. Reply: [`DenseOfflineRecord`].
+    EvalDenseOffline {
+        /// The model's name.
+        model: String,
+        /// The suite task.
+        task: String,
+        /// Held-out demonstrations, 1 to 20.
+        heldout: u64,
     },
     /// One closed-loop episode of a task at a seed, run to its end as `sgrv2 eval` runs it (the
     /// keyframe or the dense closed loop, as the model's control mode says). Reply: [`sgrv2::eval::EpisodeOutcome`] (`{seed, success, steps, blocked}`).
@@ -508,6 +519,45 @@ impl From<OfflineReport> for OfflineRecord {
     }
 }
 
+/// [`DenseOfflineReport`] as it crosses, with the demonstrations' seeds.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct DenseOfflineRecord {
+    /// Frames compared.
+    pub count: usize,
+    /// Mean angle between predicted and demonstrated directions of the frames that move (degrees).
+    pub direction_error_deg: f64,
+    /// Mean absolute difference of the step lengths (millimetres).
+    pub magnitude_error_mm: f64,
+    /// Mean angle between the predicted and demonstrated turns (degrees).
+    pub rotation_error_deg: f64,
+    /// Fraction with the right open state.
+    pub open_accuracy: f64,
+    /// The held-out demonstrations' seeds.
+    pub seeds: Vec<u64>,
+}
+
+impl DenseOfflineRecord {
+    /// The record of `report`, measured on the demonstrations of `seeds`.
+    pub fn new(report: DenseOfflineReport, seeds: Vec<u64>) -> Self {
+        let DenseOfflineReport {
+            count,
+            direction_error_deg,
+            magnitude_error_mm,
+            rotation_error_deg,
+            open_accuracy,
+        } = report;
+        Self {
+            count,
+            direction_error_deg,
+            magnitude_error_mm,
+            rotation_error_deg,
+            open_accuracy,
+            seeds,
+        }
+    }
+}
+
 /// [`KeyframeMetrics`] as they cross.
 #[derive(Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -568,6 +618,9 @@ pub async fn dispatch(request: JsValue) -> Result<JsValue, JsError> {
         Request::DenseStep { model } => reply(&engine::dense_step(&model).await?),
         Request::EvalOffline { model, episode } => {
             reply(&engine::eval_offline(&model, &episode).await?)
+        }
+        Request::EvalDenseOffline { model, task, heldout } => {
+            reply(&engine::eval_dense_offline(&model, &task, heldout).await?)
         }
         Request::EvalClosedLoop { model, task, seed, palette } => {
             reply(&engine::eval_closed_loop(&model, &task, seed.0, palette).await?)

@@ -332,14 +332,26 @@ test('a dense-control model: chosen beside the keyframe ones, its closed loop pl
     await nextFrame(page);
     assert.notEqual((await canvasStats(page)).hash, withoutVotes.hash, 'the direction weights coloured the points');
 
-    // The evaluator runs the dense closed loop; its offline errors are said to be keyframe-only.
-    const evaluation = await page.evaluate(() => window.sgrv2.evaluate({ models: 'selected', seeds: 1 }));
+    // The evaluator runs the dense closed loop, and the offline errors on the 5 held-out
+    // demonstrations the page's expert makes are those `sgrv2 eval` wrote to the model's card.
+    const evalStarted = Date.now();
+    const evaluation = await page.evaluate(() => window.sgrv2.evaluate({ models: 'selected', seeds: 1, heldout: 5 }));
+    figures.denseEvaluatorWallMs = Date.now() - evalStarted;
     const row = evaluation.tasks[0];
     assert.equal(row.control, 'dense');
     assert.equal(row.episodes.length, 1);
     assert.equal(row.offline, null);
     figures.denseEvaluatorSeed100000 = row.episodes[0];
-    assert.match(await page.locator('#eval-results table').textContent(), /dense control: closed loop only/);
+    const card = JSON.parse(readFileSync(join(web, '..', 'models', 'reach_target_dense', 'eval.json'), 'utf8')).model.policies[0].offline;
+    const page5 = row.denseOffline;
+    figures.denseEvaluatorOffline = page5;
+    assert.deepEqual(page5.seeds, [200000, 200001, 200002, 200003, 200004]);
+    assert.equal(page5.count, card.count, 'the frames compared');
+    assert.equal(page5.openAccuracy, card.open_accuracy);
+    for (const [mine, theirs] of [['directionErrorDeg', 'direction_error_deg'], ['magnitudeErrorMm', 'magnitude_error_mm'], ['rotationErrorDeg', 'rotation_error_deg']]) {
+      assert.ok(Math.abs(page5[mine] - card[theirs]) <= 1e-3 * Math.max(1, Math.abs(card[theirs])), `${mine}: the page ${page5[mine]}, sgrv2 eval ${card[theirs]}`);
+    }
+    assert.match(await page.locator('#eval-results table').textContent(), /direction \d+\.\d° · step \d+\.\d+ mm/);
 
     // Back to the keyframe model: it predicts on the sample episode again, the path is gone; the
     // colour mode that named the dense weights names the translation head's.

@@ -4,7 +4,7 @@
 
 use crate::data::{DeltaAction, Episode, dense_actions};
 use crate::geometry::Quaternion;
-use crate::policy::{DensePolicy, PolicyError};
+use crate::policy::{DensePolicy, PolicyError, read_sync};
 use serde::{Deserialize, Serialize};
 
 /// Mean errors over the frames of held-out demonstrations.
@@ -30,8 +30,17 @@ fn angle_deg(a: &[f64; 3], b: &[f64; 3]) -> Option<f64> {
     (na > 0.0 && nb > 0.0).then(|| (dot / (na * nb).sqrt()).clamp(-1.0, 1.0).acos().to_degrees())
 }
 
-/// Compares `policy`'s action with the demonstrated one at every frame of `episodes`.
+/// Compares `policy`'s action with the demonstrated one at every frame of `episodes`, with
+/// synchronous reads.
 pub fn dense_offline(
+    policy: &DensePolicy,
+    episodes: &[Episode],
+) -> Result<DenseOfflineReport, PolicyError> {
+    read_sync(dense_offline_async(policy, episodes))
+}
+
+/// [`dense_offline`] with asynchronous reads (the page's evaluator on WebGPU).
+pub async fn dense_offline_async(
     policy: &DensePolicy,
     episodes: &[Episode],
 ) -> Result<DenseOfflineReport, PolicyError> {
@@ -39,7 +48,7 @@ pub fn dense_offline(
     let mut moving = 0usize;
     for episode in episodes {
         for (frame, truth) in dense_actions(episode).iter().enumerate() {
-            let predicted: DeltaAction = policy.act(&episode.frames[frame])?.action;
+            let predicted: DeltaAction = policy.act_async(&episode.frames[frame]).await?.action;
             r.count += 1;
             if truth.moves()
                 && let Some(a) = angle_deg(&predicted.translation, &truth.translation)

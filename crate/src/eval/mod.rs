@@ -16,7 +16,7 @@ pub use closed_loop::{
     ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, EpisodeOutcome, closed_loop, run_episode,
 };
 pub use dense_closed_loop::{DenseEpisode, DenseStep, dense_closed_loop, run_dense_episode_async};
-pub use dense_offline::{DenseOfflineReport, dense_offline};
+pub use dense_offline::{DenseOfflineReport, dense_offline, dense_offline_async};
 pub use dense_trace::{TraceStep, TracedObject};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};

@@ -21,7 +21,7 @@ mod sim;
 pub use backend::{init_backend, set_backend};
 pub use dense::{dense_reset, dense_step};
 pub use episodes::{load_episode_zip, predict_keyframe};
-pub use evaluate::{eval_closed_loop, eval_offline};
+pub use evaluate::{eval_closed_loop, eval_dense_offline, eval_offline};
 pub use models::{load_model, preset_config};
 pub use scans::{import_files, predict_scan};
 pub use sim::{sim_reset, sim_step};
