@@ -9,7 +9,7 @@ use sgrv2::data::rlbench::import_episode_dir;
 use sgrv2::geometry::SceneBounds;
 use sgrv2::model::tensor_file::to_array;
 use sgrv2::model::weights::{load_weights, save_weights};
-use sgrv2::model::{NetworkInput, SgrV2, SgrV2Config, SgrV2Output};
+use sgrv2::model::{BatchArrays, NetworkInput, SgrV2, SgrV2Config, SgrV2Output};
 use sgrv2_tests::rlbench_episode;
 
 /// A real cloud: frame 0 of the sample episode, 4096 points by FPS, normalized and shrunk to 80 %
@@ -31,9 +31,8 @@ const PROPRIO: [f32; 4] = [1.0, 0.04, 0.04, 1.0];
 
 fn run(model: &SgrV2, xyz: &[f32], rgb: &[f32], batch: usize) -> SgrV2Output {
     let proprio: Vec<f32> = PROPRIO.repeat(batch);
-    let input =
-        NetworkInput::from_arrays(&model.config, batch, xyz, rgb, &proprio, None, &Device::flex())
-            .unwrap();
+    let arrays = BatchArrays { batch, xyz, rgb, normal: None, proprio: &proprio, semantic: None };
+    let input = NetworkInput::from_arrays(&model.config, &arrays, &Device::flex()).unwrap();
     model.forward(&input)
 }
 

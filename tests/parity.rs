@@ -7,7 +7,7 @@ use sgrv2::model::plan::CloudPlan;
 use sgrv2::model::semantic::{PixelTaps, SemanticEncoder, pixels_from_flat};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array};
 use sgrv2::model::weights::load_weights;
-use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, SgrV2Config, Trace};
+use sgrv2::model::{BatchArrays, NetworkInput, SemanticSource, SgrV2, SgrV2Config, Trace};
 use sgrv2::policy::semantic_input::camera_maps;
 use sgrv2_tests::repo_root;
 
@@ -94,16 +94,11 @@ impl Run {
             (None, Some(s)) => Some(SemanticSource::Features(&s.values)),
             (None, None) => None,
         };
-        let input = NetworkInput::from_arrays(
-            &self.config,
-            1,
-            &xyz.values,
-            &rgb.values,
-            &proprio.values,
-            source,
-            &device,
-        )
-        .unwrap();
+        let arrays = BatchArrays {
+            semantic: source,
+            ..BatchArrays::cloud(&xyz.values, &rgb.values, None, &proprio.values)
+        };
+        let input = NetworkInput::from_arrays(&self.config, &arrays, &device).unwrap();
         let mut trace = Trace::on();
         let out = model.forward_traced(&input, &mut trace);
         let mut report = Vec::new();

@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, write_floats};
 use sgrv2::model::weights::save_weights;
-use sgrv2::model::{NetworkInput, SgrV2Config};
+use sgrv2::model::{BatchArrays, NetworkInput, SgrV2Config};
 
 #[path = "common/golden.rs"]
 mod golden;
@@ -54,8 +54,12 @@ fn native_forward_equals_the_golden_file() {
         let model = config.init(&device);
         let (xyz, rgb) = synthetic_scene(config.num_points);
         let proprio = vec![1.0, 0.039, 0.04, 0.5];
-        let input =
-            NetworkInput::from_arrays(&config, 1, &xyz, &rgb, &proprio, None, &device).unwrap();
+        let input = NetworkInput::from_arrays(
+            &config,
+            &BatchArrays::cloud(&xyz, &rgb, None, &proprio),
+            &device,
+        )
+        .unwrap();
         let mut arrays: Vec<(String, Array<f32>)> = output_arrays(&model.forward(&input))
             .unwrap()
             .into_iter()

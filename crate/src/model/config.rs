@@ -2,6 +2,7 @@
 //! (`pointnext-{s,b,l,xl}`), the semantic slot, and the paper's ablations (Table 3).
 
 use super::error::ModelError;
+use super::point_features::NormalEncoding;
 use super::semantic::SemanticEncoder;
 use crate::geometry::ROTATION_BINS;
 use burn::prelude::*;
@@ -106,6 +107,16 @@ pub struct SgrV2Config {
     /// Ablations.
     #[config(default = "AblationConfig::new()")]
     pub ablation: AblationConfig,
+    /// Each point's surface normal as an input beside its colour, in this encoding
+    /// (`normal_preprocess`), or `None` as the authors' (see the NOTE on
+    /// `point_features::NORMAL_CHANNELS`).
+    #[config(default = "None")]
+    pub point_normals: Option<NormalEncoding>,
+    /// With `point_normals`: each point predicts the rotation's z-axis bins in its own yaw frame,
+    /// the azimuth of its normal folded into this period in degrees (`model::yaw_frames`; 90 for
+    /// cubes), or `None` as the authors' (every point in the world frame).
+    #[config(default = "None")]
+    pub point_yaw_frame_degrees: Option<f64>,
 }
 
 impl SgrV2Config {
@@ -227,6 +238,22 @@ impl SgrV2Config {
         if self.semantic_channels == Some(0) {
             return bad("semantic_channels", "0".into(), "use null for no semantic branch");
         }
+        if let Some(period) = self.point_yaw_frame_degrees {
+            if self.point_normals.is_none() {
+                return bad(
+                    "point_yaw_frame_degrees",
+                    period.to_string(),
+                    "a point's yaw frame is its normal's: needs point_normals",
+                );
+            }
+            if !(period.is_finite() && period > 0.0 && period <= 360.0) {
+                return bad(
+                    "point_yaw_frame_degrees",
+                    period.to_string(),
+                    "give 0 < period <= 360",
+                );
+            }
+        }
         if let Some(encoder) = self.semantic_encoder {
             let Some(channels) = encoder.channels() else {
                 return bad(
@@ -294,5 +321,27 @@ mod tests {
         wrong.semantic_projection = Some(2048);
         let error = wrong.validate().unwrap_err().to_string();
         assert!(error.contains("96 channels"), "{error}");
+    }
+
+    #[test]
+    fn yaw_frames_need_normals_and_a_period_within_a_turn() {
+        let mut config = SgrV2Config::tiny();
+        config.point_yaw_frame_degrees = Some(90.0);
+        let error = config.validate().unwrap_err().to_string();
+        assert!(
+            error.contains("point_yaw_frame_degrees") && error.contains("point_normals"),
+            "{error}"
+        );
+        config.point_normals = Some(NormalEncoding::Harmonics);
+        assert!(config.validate().is_ok());
+        config.point_yaw_frame_degrees = Some(400.0);
+        assert!(config.validate().unwrap_err().to_string().contains("400"));
+        // A configuration written before the options reads as the authors' network.
+        let mut json: serde_json::Value = serde_json::to_value(SgrV2Config::tiny()).unwrap();
+        let fields = json.as_object_mut().unwrap();
+        fields.remove("point_normals");
+        fields.remove("point_yaw_frame_degrees");
+        let old: SgrV2Config = serde_json::from_value(json).unwrap();
+        assert_eq!(old, SgrV2Config::tiny());
     }
 }

@@ -35,6 +35,9 @@ pub enum ModelError {
         /// The value.
         value: f32,
     },
+    /// A network with `point_normals` run without the points' normals.
+    #[error("this network reads each point's surface normal (point_normals), and none were given")]
+    NormalsMissing,
     /// Semantic features given to a network built without the semantic branch.
     #[error("semantic features were given, but this network has no semantic branch")]
     SemanticWithoutBranch,

@@ -6,6 +6,7 @@
 use super::activation::Activation;
 use super::dense::DenseBlock;
 use super::trace::Trace;
+use super::yaw_frames::to_world_frame;
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
@@ -157,9 +158,19 @@ impl PointHeads {
         point_softmax(second.forward(first.forward(stem)))
     }
 
+    /// The points' z-axis rotation bins are turned from their own frames into the world's by
+    /// `yaw_frames` when given ([`super::yaw_frames`]).
+    ///
     /// # Shapes
-    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (normalized) -> [`SgrV2Output`].
-    pub fn forward(&self, features: Tensor<3>, xyz: Tensor<3>, trace: &mut Trace) -> SgrV2Output {
+    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (normalized), `yaw_frames: [B, N, bins]` ->
+    /// [`SgrV2Output`].
+    pub fn forward(
+        &self,
+        features: Tensor<3>,
+        xyz: Tensor<3>,
+        yaw_frames: Option<&Tensor<3, Int>>,
+        trace: &mut Trace,
+    ) -> SgrV2Output {
         let trans_stem = self.f_trans_stem.forward(features.clone()); // [B, N, C]
         trace.record("trans_stem".into(), &trans_stem);
         let offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
@@ -179,11 +190,12 @@ impl PointHeads {
         let group = |start: usize, len: usize| {
             softmax(self.f_rot_grip_collision2.forward_outputs(hidden.clone(), start, len), 2)
         };
-        let point_probs = PointProbs {
-            rotation: (0..3).map(|a| group(a * bins, bins)).collect(), // 3 x [B, N, bins]
-            gripper: group(3 * bins, 2),
-            collision: group(3 * bins + 2, 2),
-        };
+        let mut rotation: Vec<Tensor<3>> = (0..3).map(|a| group(a * bins, bins)).collect(); // 3 x [B, N, bins]
+        if let Some(index) = yaw_frames {
+            rotation[2] = to_world_frame(rotation[2].clone(), index.clone());
+        }
+        let point_probs =
+            PointProbs { rotation, gripper: group(3 * bins, 2), collision: group(3 * bins + 2, 2) };
         // After the logits, as the authors order them: burn initialises a parameter when it is first
         // read, so this order keeps the initial weights of a seed.
         let w_rot = self.weights(&self.f_rot_attention1, &self.f_rot_attention2, rgc_stem.clone());

@@ -6,6 +6,7 @@ use super::config::SgrV2Config;
 use super::error::ModelError;
 use super::plan::{BatchPlan, CloudPlan};
 use super::semantic::taps::{PixelTaps, TapTensors};
+use super::yaw_frames::{frame_shifts, world_index};
 use crate::geometry::Point;
 use burn::prelude::*;
 
@@ -16,6 +17,11 @@ pub struct NetworkInput {
     pub xyz: Tensor<3>,
     /// `[B, N, 3]` colours in `[-1, 1]`.
     pub rgb: Tensor<3>,
+    /// `[B, N, 3]` unit surface normals, for a network with `point_normals`.
+    pub normal: Option<Tensor<3>>,
+    /// `[B, N, bins]` the gather index that turns each point's z-axis rotation bins from its own
+    /// yaw frame into the world's, for a network with `point_yaw_frame_degrees`.
+    pub yaw_frames: Option<Tensor<3, Int>>,
     /// `[B, 4]` `[gripper_open, finger_left, finger_right, time]`.
     pub proprio: Tensor<2>,
     /// The semantic branch's input, for a network with the semantic slot.
@@ -62,7 +68,7 @@ pub enum SemanticSource<'a> {
 /// A batch's flat row-major arrays.
 ///
 /// # Shapes
-/// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: as [`SemanticSource`].
+/// `xyz`, `rgb`, `normal`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: as [`SemanticSource`].
 #[derive(Clone, Debug)]
 pub struct BatchArrays<'a> {
     /// Clouds in the batch (`B`).
@@ -71,32 +77,44 @@ pub struct BatchArrays<'a> {
     pub xyz: &'a [f32],
     /// Colours in `[-1, 1]`.
     pub rgb: &'a [f32],
+    /// Unit surface normals (read by a network with `point_normals` only, which needs them).
+    pub normal: Option<&'a [f32]>,
     /// Proprioception.
     pub proprio: &'a [f32],
     /// The semantic slot's input, for a network with the semantic branch.
     pub semantic: Option<SemanticSource<'a>>,
 }
 
+impl<'a> BatchArrays<'a> {
+    /// One cloud's arrays, without semantic input.
+    ///
+    /// # Shapes
+    /// `xyz`, `rgb`, `normal`: `[N * 3]`; `proprio`: `[4]`.
+    pub fn cloud(
+        xyz: &'a [f32],
+        rgb: &'a [f32],
+        normal: Option<&'a [f32]>,
+        proprio: &'a [f32],
+    ) -> Self {
+        Self { batch: 1, xyz, rgb, normal, proprio, semantic: None }
+    }
+}
+
 impl NetworkInput {
     /// Builds the input from flat row-major arrays, and plans FPS / ball query / 3-NN from `xyz`.
     /// A network with a semantic slot needs `semantic` (maps when it has the projection, features
-    /// when it has not); one without refuses it.
+    /// when it has not); one without refuses it. A network with `point_normals` needs `normal`.
     ///
     /// # Shapes
-    /// `xyz`, `rgb`: `[B, N, 3]`; `proprio`: `[B, 4]`; `semantic`: as [`SemanticSource`].
+    /// As [`BatchArrays`].
     pub fn from_arrays(
         config: &SgrV2Config,
-        batch: usize,
-        xyz: &[f32],
-        rgb: &[f32],
-        proprio: &[f32],
-        semantic: Option<SemanticSource<'_>>,
+        arrays: &BatchArrays<'_>,
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let n = points_per_cloud(config, batch, xyz)?;
-        let plans = plan_clouds(config, xyz, n);
-        let arrays = BatchArrays { batch, xyz, rgb, proprio, semantic };
-        Self::from_planned(config, &arrays, n, &plans, device)
+        let n = points_per_cloud(config, arrays.batch, arrays.xyz)?;
+        let plans = plan_clouds(config, arrays.xyz, n);
+        Self::from_planned(config, arrays, n, &plans, device)
     }
 
     /// The index plans of a batch's clouds: plain CPU work, no device, so training builds the next
@@ -136,19 +154,37 @@ impl NetworkInput {
         plans: &[CloudPlan],
         device: &Device,
     ) -> Result<Self, ModelError> {
-        let BatchArrays { batch, xyz, rgb, proprio, ref semantic } = *arrays;
+        let BatchArrays { batch, xyz, rgb, normal, proprio, ref semantic } = *arrays;
         expect_len("rgb", rgb.len(), batch * n * 3, "[B, N, 3]")?;
         expect_len("proprio", proprio.len(), batch * 4, "[B, 4]")?;
-        for (field, values) in [("rgb", rgb), ("proprio", proprio)] {
+        let normal = match (config.point_normals, normal) {
+            (None, _) => None,
+            (Some(_), None) => return Err(ModelError::NormalsMissing),
+            (Some(_), Some(normal)) => {
+                expect_len("normal", normal.len(), batch * n * 3, "[B, N, 3]")?;
+                Some(normal)
+            }
+        };
+        for (field, values) in
+            [("rgb", rgb), ("proprio", proprio), ("normal", normal.unwrap_or_default())]
+        {
             if let Some(index) = values.iter().position(|v| !v.is_finite()) {
                 let value = values[index];
                 return Err(ModelError::NonFinite { field: field.into(), index, value });
             }
         }
         let semantic = semantic_input(config, semantic.as_ref(), batch, n, device)?;
+        let yaw_frames = config.point_yaw_frame_degrees.zip(normal).map(|(period, normal)| {
+            let bins = config.rotation_bins;
+            let index = world_index(&frame_shifts(normal, period, bins), bins);
+            Tensor::from_data(TensorData::new(index, [batch, n, bins]), device)
+        });
         Ok(Self {
             xyz: Tensor::from_data(TensorData::new(xyz.to_vec(), [batch, n, 3]), device),
             rgb: Tensor::from_data(TensorData::new(rgb.to_vec(), [batch, n, 3]), device),
+            normal: normal
+                .map(|v| Tensor::from_data(TensorData::new(v.to_vec(), [batch, n, 3]), device)),
+            yaw_frames,
             proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
             semantic,
             plan: BatchPlan::new(plans, config.backbone.nsample, device),

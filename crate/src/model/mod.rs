@@ -21,6 +21,7 @@ pub mod inv_res_mlp;
 pub mod local_aggregation;
 pub mod params;
 pub mod plan;
+pub mod point_features;
 pub mod seg_head;
 pub mod semantic;
 pub mod set_abstraction;
@@ -32,6 +33,7 @@ pub mod torch_checkpoint;
 pub mod torch_pickle;
 pub mod trace;
 pub mod weights;
+pub mod yaw_frames;
 
 pub use config::{AblationConfig, PointNextConfig, SgrV2Config};
 pub use dense_heads::DenseOutput;

@@ -12,6 +12,7 @@ use super::encoder::Encoder;
 use super::error::ModelError;
 use super::heads::{PointHeads, PointHeadsConfig, SgrV2Output};
 use super::input::{NetworkInput, SemanticInput};
+use super::point_features::{NormalEncoding, normal_embedding, point_features, stem_channels};
 use super::seg_head::SegHead;
 use super::semantic::SemanticTrunk;
 use super::trace::Trace;
@@ -25,7 +26,6 @@ pub const RGB_CHANNELS: usize = 64;
 pub const PROPRIO_CHANNELS: usize = 32;
 /// Proprioception values: `[gripper_open, finger_left, finger_right, time]`.
 pub const PROPRIO_VALUES: usize = 4;
-
 /// The PointNeXt segmentation network (the authors' `point_network`).
 #[derive(Module, Debug)]
 pub struct PointNextSeg {
@@ -95,6 +95,8 @@ pub struct SgrV2 {
     pub rgb_preprocess: DenseBlock,
     /// `Linear(4 -> 32)` on the proprioception.
     pub proprio_preprocess: DenseBlock,
+    /// `Linear(3 or 7 -> 32)` on the surface normals, with `point_normals`.
+    pub normal_preprocess: Option<DenseBlock>,
     /// Encoder, decoder and segmentation head.
     pub point_network: PointNextSeg,
     /// The per-point action heads.
@@ -131,10 +133,11 @@ impl SgrV2Config {
                 Activation::Identity,
                 device,
             ),
+            normal_preprocess: normal_embedding(self.point_normals, device),
             point_network: PointNextSeg {
                 encoder: Encoder::new(
                     backbone,
-                    RGB_CHANNELS + PROPRIO_CHANNELS,
+                    stem_channels(PROPRIO_CHANNELS, self.point_normals),
                     self.semantic_channels,
                     device,
                 ),
@@ -210,7 +213,8 @@ impl SgrV2 {
     /// The forward pass, recording intermediates into `trace`.
     ///
     /// # Shapes
-    /// `input.xyz: [B, N, 3]`, `input.rgb: [B, N, 3]`, `input.proprio: [B, 4]`, `input.semantic`
+    /// `input.xyz: [B, N, 3]`, `input.rgb: [B, N, 3]`, `input.normal: [B, N, 3]` (with
+    /// `point_normals`), `input.proprio: [B, 4]`, `input.semantic`
     /// (per-point `[B, S, N]`, or maps `[B * cameras, C, h, w]`) -> [`SgrV2Output`] with `N`
     /// points (1 with no decoder).
     pub fn forward_traced(&self, input: &NetworkInput, trace: &mut Trace) -> SgrV2Output {
@@ -220,11 +224,18 @@ impl SgrV2 {
         let proprio = self.proprio_preprocess.forward(input.proprio.clone().reshape([b, 1, 4]));
         trace.record("proprio_emb".into(), &proprio); // [B, 1, 32]
         let proprio = proprio.expand([b, n, PROPRIO_CHANNELS]); // [B, N, 32]
-        let features = Tensor::cat(vec![rgb, proprio], 2).swap_dims(1, 2); // [B, 96, N]
+        let features = point_features(vec![rgb, proprio], self.normals(), input, trace); // [B, 96 (+ 32), N]
 
         let semantic = self.semantic_features(input, trace);
         let (head, xyz) = self.point_network.forward(features, semantic.clone(), input, trace);
-        SgrV2Output { semantic, ..self.heads.forward(head.swap_dims(1, 2), xyz, trace) }
+        // With no decoder the one prediction has no point, so no frame of its own.
+        let frames = self.point_network.decoder.as_ref().and(input.yaw_frames.as_ref());
+        SgrV2Output { semantic, ..self.heads.forward(head.swap_dims(1, 2), xyz, frames, trace) }
+    }
+
+    /// The normals' encoding and embedding, with `point_normals`.
+    fn normals(&self) -> Option<(NormalEncoding, &DenseBlock)> {
+        self.config.point_normals.zip(self.normal_preprocess.as_ref())
     }
 
     /// Trainable parameters (BatchNorm's running statistics are not counted, as in PyTorch), the

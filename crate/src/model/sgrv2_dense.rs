@@ -11,6 +11,7 @@ use super::dense_heads::{DenseHeads, DenseOutput};
 use super::encoder::Encoder;
 use super::error::ModelError;
 use super::input::NetworkInput;
+use super::point_features::{NormalEncoding, normal_embedding, point_features, stem_channels};
 use super::seg_head::SegHead;
 use super::sgrv2::{PointNextSeg, RGB_CHANNELS};
 use super::trace::Trace;
@@ -19,8 +20,10 @@ use burn::prelude::*;
 /// The dense-control network.
 #[derive(Module, Debug)]
 pub struct SgrV2Dense {
-    /// `Linear(3 -> 64)` on RGB, the only per-point input feature.
+    /// `Linear(3 -> 64)` on RGB.
     pub rgb_preprocess: DenseBlock,
+    /// `Linear(3 or 7 -> 32)` on the surface normals (end-effector frame), with `point_normals`.
+    pub normal_preprocess: Option<DenseBlock>,
     /// Encoder, decoder and segmentation head.
     pub point_network: PointNextSeg,
     /// The dense heads.
@@ -41,6 +44,13 @@ impl SgrV2Config {
                 reason: "dense control has no semantic branch yet".into(),
             });
         }
+        if let Some(period) = self.point_yaw_frame_degrees {
+            return Err(ModelError::Config {
+                field: "point_yaw_frame_degrees".into(),
+                value: period.to_string(),
+                reason: "dense control predicts a continuous turn, not yaw bins in a frame".into(),
+            });
+        }
         self.validate()?;
         let backbone = &self.backbone;
         let channels = backbone.stage_channels();
@@ -48,8 +58,9 @@ impl SgrV2Config {
         let head_input = if no_decoder { channels[channels.len() - 1] } else { channels[0] };
         Ok(SgrV2Dense {
             rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, Activation::Identity, device),
+            normal_preprocess: normal_embedding(self.point_normals, device),
             point_network: PointNextSeg {
-                encoder: Encoder::new(backbone, RGB_CHANNELS, None, device),
+                encoder: Encoder::new(backbone, stem_channels(0, self.point_normals), None, device),
                 decoder: (!no_decoder).then(|| Decoder::new(backbone, device)),
                 head: SegHead::new(head_input, self.head_channels, device),
             },
@@ -67,14 +78,22 @@ impl SgrV2Config {
 }
 
 impl SgrV2Dense {
+    /// The normals' encoding and embedding, with `point_normals`.
+    fn normals(&self) -> Option<(NormalEncoding, &DenseBlock)> {
+        self.config.point_normals.zip(self.normal_preprocess.as_ref())
+    }
+
     /// The forward pass (`input.proprio` is not read).
     ///
     /// # Shapes
-    /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]` ->
-    /// [`DenseOutput`] with `N` points (1 with no decoder).
+    /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]`,
+    /// `input.normal: [B, N, 3]` (with `point_normals`) -> [`DenseOutput`] with `N` points (1 with
+    /// no decoder).
     pub fn forward(&self, input: &NetworkInput) -> DenseOutput {
-        let features = self.rgb_preprocess.forward(input.rgb.clone()).swap_dims(1, 2); // [B, 64, N]
-        let (head, xyz) = self.point_network.forward(features, None, input, &mut Trace::off());
+        let mut trace = Trace::off();
+        let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
+        let features = point_features(vec![rgb], self.normals(), input, &mut trace); // [B, 64 (+ 32), N]
+        let (head, xyz) = self.point_network.forward(features, None, input, &mut trace);
         self.heads.forward(head.swap_dims(1, 2), xyz)
     }
 
@@ -87,6 +106,7 @@ impl SgrV2Dense {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::BatchArrays;
     use rand::{Rng, SeedableRng};
 
     fn values(t: Tensor<3>) -> Vec<f32> {
@@ -105,8 +125,12 @@ mod tests {
         let xyz: Vec<f32> = (0..3 * n).map(|_| rng.random_range(-0.6..0.6)).collect();
         let rgb: Vec<f32> = (0..3 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
         let run = |xyz: &[f32]| {
-            let input =
-                NetworkInput::from_arrays(&config, 1, xyz, &rgb, &[0.0; 4], None, &device).unwrap();
+            let input = NetworkInput::from_arrays(
+                &config,
+                &BatchArrays::cloud(xyz, &rgb, None, &[0.0; 4]),
+                &device,
+            )
+            .unwrap();
             network.forward(&input)
         };
         let shift = [0.1f32, -0.05, 0.2];

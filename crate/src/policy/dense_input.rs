@@ -53,10 +53,10 @@ pub fn from_end_effector(gripper: &Pose, q: [f64; 3]) -> [f64; 3] {
 
 /// The network's points of `obs` under dense control: the cameras named in `cameras` (the
 /// others ignored), cropped to `bounds`, sampled, in the end-effector frame of the observation's
-/// gripper pose (`cloud` stays in world metres for the viewer).
+/// gripper pose, normals turned into it (`cloud` stays in world metres for the viewer).
 ///
 /// # Shapes
-/// `-> xyz, rgb: [sampling.points * 3]`.
+/// `-> xyz, rgb, normal: [sampling.points * 3]`.
 pub fn dense_points(
     obs: &Observation,
     cameras: &[&str],
@@ -82,6 +82,12 @@ pub fn dense_points(
         .xyz
         .iter()
         .flat_map(|p| to_end_effector(&gripper, p.map(f64::from)).map(|c| c as f32))
+        .collect();
+    let turn = gripper.rotation.inverse();
+    points.normal = points
+        .normal
+        .chunks_exact(3)
+        .flat_map(|n| turn.rotate(std::array::from_fn(|a| f64::from(n[a]))).map(|c| c as f32))
         .collect();
     Ok(points)
 }

@@ -12,7 +12,7 @@ use crate::data::{
     DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, Observation, PointCloud,
 };
 use crate::model::weights::{LoadReport, load_dense_weights, save_dense_weights};
-use crate::model::{ModelError, NetworkInput, SgrV2Dense};
+use crate::model::{BatchArrays, ModelError, NetworkInput, SgrV2Dense};
 use burn::prelude::*;
 use web_time::Instant;
 
@@ -96,15 +96,8 @@ impl DensePolicy {
     pub async fn act_async(&self, obs: &Observation) -> Result<DensePrediction, PolicyError> {
         let config = &self.config;
         let points = dense_points(obs, &DENSE_CAMERAS, &config.bounds, &config.sampling)?;
-        let input = NetworkInput::from_arrays(
-            &config.network,
-            1,
-            &points.xyz,
-            &points.rgb,
-            &[0.0; 4],
-            None,
-            &self.device,
-        )?;
+        let arrays = BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &[0.0; 4]);
+        let input = NetworkInput::from_arrays(&config.network, &arrays, &self.device)?;
         let t = Instant::now();
         let out = self.model.forward(&input);
         let direction = floats(out.direction).await?;

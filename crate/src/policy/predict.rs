@@ -12,7 +12,7 @@ use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
 use crate::model::semantic::PixelTaps;
 use crate::model::weights::LoadReport;
-use crate::model::{ModelError, NetworkInput, SemanticSource, SgrV2, SgrV2Output};
+use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource, SgrV2, SgrV2Output};
 use burn::prelude::*;
 use web_time::Instant;
 
@@ -198,15 +198,13 @@ impl Policy {
         let semantic = self.semantic_maps(source, &points)?;
         let semantic_ms = elapsed_ms(t);
         let t = Instant::now();
-        let input = NetworkInput::from_arrays(
-            &self.config.network,
-            1,
-            &points.xyz,
-            &points.rgb,
-            &proprio,
-            semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
-            &self.device,
-        )?;
+        let arrays = BatchArrays {
+            semantic: semantic
+                .as_ref()
+                .map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
+            ..BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &proprio)
+        };
+        let input = NetworkInput::from_arrays(&self.config.network, &arrays, &self.device)?;
         let index_plan_ms = elapsed_ms(t);
         Ok(Prepared { points, input, crop_and_sampling_ms, index_plan_ms, semantic_ms })
     }

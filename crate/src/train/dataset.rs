@@ -20,6 +20,8 @@ pub struct Example {
     pub xyz: Vec<f32>,
     /// `[N, 3]` colours in `[-1, 1]` (0 when dropped).
     pub rgb: Vec<f32>,
+    /// `[N, 3]` surface normals, turned with the points.
+    pub normal: Vec<f32>,
     /// `[4]` proprioception.
     pub proprio: [f32; 4],
     /// Target position, normalized.
@@ -102,6 +104,7 @@ impl TrainingSet {
         Ok(Example {
             xyz: points.xyz,
             rgb: points.rgb,
+            normal: points.normal,
             proprio: sample.proprio,
             translation: self.bounds.normalize(action.position),
             bins: RotationBins::from_quaternion(&action.rotation).0,

@@ -19,6 +19,8 @@ pub struct DenseExample {
     pub xyz: Vec<f32>,
     /// `[N, 3]` colours in `[-1, 1]`.
     pub rgb: Vec<f32>,
+    /// `[N, 3]` surface normals in the end-effector frame.
+    pub normal: Vec<f32>,
     /// The target.
     pub target: DenseTarget,
 }
@@ -72,6 +74,6 @@ impl DenseTrainingSet {
         let obs = &self.episodes[e].frames[f];
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
         let points = dense_points(obs, &DENSE_CAMERAS, &self.bounds, &seeded)?;
-        Ok(DenseExample { xyz: points.xyz, rgb: points.rgb, target })
+        Ok(DenseExample { xyz: points.xyz, rgb: points.rgb, normal: points.normal, target })
     }
 }

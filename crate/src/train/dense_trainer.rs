@@ -90,10 +90,17 @@ fn batch_tensors(
 ) -> Result<(NetworkInput, DenseTargets), TrainError> {
     let b = batch.examples.len();
     let rgb: Vec<f32> = batch.examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
+    let normal: Vec<f32> = batch.examples.iter().flat_map(|e| e.normal.iter().copied()).collect();
     // The dense network reads no proprioception; the input's slot is filled with zeros.
     let proprio = vec![0.0; 4 * b];
-    let arrays =
-        BatchArrays { batch: b, xyz: &batch.xyz, rgb: &rgb, proprio: &proprio, semantic: None };
+    let arrays = BatchArrays {
+        batch: b,
+        xyz: &batch.xyz,
+        rgb: &rgb,
+        normal: Some(&normal),
+        proprio: &proprio,
+        semantic: None,
+    };
     let input = NetworkInput::with_plans(&config.policy.network, &arrays, &batch.plans, device)?;
     let targets: Vec<DenseTarget> = batch.examples.iter().map(|e| e.target).collect();
     Ok((input, DenseTargets::new(&targets, device)))

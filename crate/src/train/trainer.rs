@@ -79,12 +79,14 @@ fn batch_tensors(
     let examples = &batch.examples;
     let b = examples.len();
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
+    let normal: Vec<f32> = examples.iter().flat_map(|e| e.normal.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
     let semantic = semantic.map(|cache| cache.batch(examples, device)).transpose()?;
     let arrays = BatchArrays {
         batch: b,
         xyz: &batch.xyz,
         rgb: &rgb,
+        normal: Some(&normal),
         proprio: &proprio,
         semantic: semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
     };

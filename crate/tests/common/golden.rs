@@ -4,7 +4,7 @@
 use burn::prelude::*;
 use sgrv2::model::tensor_file::{TensorFile, output_arrays};
 use sgrv2::model::weights::load_weights;
-use sgrv2::model::{NetworkInput, SgrV2Config};
+use sgrv2::model::{BatchArrays, NetworkInput, SgrV2Config};
 
 /// The golden file (see `golden.rs` for how it is made).
 pub const GOLDEN: &[u8] = include_bytes!("../golden/tiny_forward.safetensors");
@@ -16,16 +16,9 @@ pub fn golden_differences(device: &Device) -> Vec<(String, f32)> {
     let get = |n: &str| file.floats(n, &[]).unwrap().unwrap();
     let mut model = config.init(device);
     load_weights(&mut model, GOLDEN.to_vec(), "golden").unwrap();
-    let input = NetworkInput::from_arrays(
-        &config,
-        1,
-        &get("input.xyz").values,
-        &get("input.rgb").values,
-        &get("input.proprio").values,
-        None,
-        device,
-    )
-    .unwrap();
+    let (xyz, rgb, proprio) = (get("input.xyz"), get("input.rgb"), get("input.proprio"));
+    let arrays = BatchArrays::cloud(&xyz.values, &rgb.values, None, &proprio.values);
+    let input = NetworkInput::from_arrays(&config, &arrays, device).unwrap();
     output_arrays(&model.forward(&input))
         .unwrap()
         .into_iter()

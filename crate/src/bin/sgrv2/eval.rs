@@ -156,7 +156,9 @@ fn dense_folders(models: &[PolicySource]) -> anyhow::Result<Option<Vec<PathBuf>>
     for source in models {
         let PolicySource::Folder(dir) = source else { continue };
         let path = dir.join("config.json");
-        let Ok(text) = std::fs::read_to_string(&path) else { continue };
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            anyhow::anyhow!("{}: {e} (is {} a policy folder?)", path.display(), dir.display())
+        })?;
         let config: PolicyConfig =
             serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         if config.control == Control::Dense {

@@ -14,7 +14,7 @@ use burn::prelude::*;
 use sgrv2::model::semantic::{PixelTaps, pixels_from_flat};
 use sgrv2::model::tensor_file::{Array, TensorFile, output_arrays, to_array, write_floats};
 use sgrv2::model::weights::load_weights_file;
-use sgrv2::model::{NetworkInput, SemanticSource, SgrV2, Trace};
+use sgrv2::model::{BatchArrays, NetworkInput, SemanticSource, SgrV2, Trace};
 use sgrv2::policy::semantic_input::camera_maps;
 use std::path::PathBuf;
 use web_time::Instant;
@@ -101,16 +101,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         (None, Some(s)) => Some(SemanticSource::Features(&s.values)),
         (None, None) => None,
     };
-    let input = NetworkInput::from_arrays(
-        &config,
+    let arrays = BatchArrays {
         batch,
-        &xyz.values,
-        &rgb.values,
-        &proprio.values,
-        source,
-        &device,
-    )
-    .with_context(|| input_name.clone())?;
+        xyz: &xyz.values,
+        rgb: &rgb.values,
+        normal: None,
+        proprio: &proprio.values,
+        semantic: source,
+    };
+    let input =
+        NetworkInput::from_arrays(&config, &arrays, &device).with_context(|| input_name.clone())?;
     let mut trace = if branch.is_some() { Trace::on() } else { Trace::off() };
     let out = model.forward_traced(&input, &mut trace);
     let mut arrays = output_arrays(&out)?;

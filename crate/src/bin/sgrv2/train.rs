@@ -6,9 +6,10 @@ use crate::options::BackendArg;
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
+use sgrv2::model::point_features::NormalEncoding;
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::PolicyConfig;
-use sgrv2::sim::{Detour, demonstrate, demonstrate_with_detours, task_by_name};
+use sgrv2::sim::{Detour, ExpertYaw, demonstrate, demonstrate_with_detours, task_by_name};
 use sgrv2::train::plot::{Series, line_chart, smooth};
 use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train_on};
 use std::path::{Path, PathBuf};
@@ -124,6 +125,14 @@ pub struct Args {
     /// (`sim::detours`), so that they show corrections.
     #[arg(long)]
     pub(crate) detours: bool,
+    /// Each point's surface normal as an input beside its colour, encoded `raw` or `harmonics`
+    /// (the 2nd and 4th harmonics of its azimuth besides; `point_normals`, not the authors').
+    #[arg(long, value_parser = parse_normals)]
+    normals: Option<NormalEncoding>,
+    /// With `--normals`: each point predicts the yaw in its own frame, its normal's azimuth folded
+    /// into this period in degrees (90 for cubes; `point_yaw_frame_degrees`, not the authors').
+    #[arg(long, requires = "normals")]
+    yaw_frame: Option<f64>,
     /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
     /// perturbation and turns nothing).
     #[arg(long)]
@@ -191,6 +200,8 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_demo_augmentation: false,
         keep_table: false,
         detours: false,
+        normals: shipped_yaw_frame(task).map(|_| NormalEncoding::Harmonics),
+        yaw_frame: shipped_yaw_frame(task),
         perturb_yaw: None,
         perturb_translation: None,
         dense_temperature: None,
@@ -198,6 +209,18 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         out,
         resume,
         backend,
+    }
+}
+
+/// The yaw-frame period of a shipped keyframe model (with the normals' harmonics): the fold of its
+/// task's expert, for the tasks whose expert folds the yaw (the cubes: 90 degrees).
+// NOTE: pick_and_lift, 3,000 steps otherwise as shipped: offline yaw error 23.2 -> 2.9 degrees and
+// closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18). The other
+// tasks are not yet measured with frames.
+pub fn shipped_yaw_frame(task: &str) -> Option<f64> {
+    match task_by_name(task)?.expert_yaw() {
+        ExpertYaw::TurnsModulo { period_degrees } => Some(period_degrees),
+        ExpertYaw::Turns | ExpertYaw::Fixed => None,
     }
 }
 
@@ -289,6 +312,7 @@ impl Args {
             ("width", self.width.map(|v| v.to_string())),
             ("head-channels", self.head_channels.map(|v| v.to_string())),
             ("dense-temperature", self.dense_temperature.map(|v| v.to_string())),
+            ("yaw-frame", self.yaw_frame.map(|v| v.to_string())),
         ];
         let semantic = [
             ("semantic", self.semantic.clone()),
@@ -307,6 +331,9 @@ impl Args {
             if let Some(value) = value {
                 flag(name, value.to_string());
             }
+        }
+        if let Some(encoding) = self.normals {
+            flag("normals", encoding.name().into());
         }
         if self.yaw_label != YawLabel::Expert {
             flag("yaw-label", value_name(&self.yaw_label));
@@ -330,6 +357,10 @@ impl Args {
     }
 }
 
+fn parse_normals(name: &str) -> Result<NormalEncoding, String> {
+    NormalEncoding::from_name(name).ok_or_else(|| format!("`{name}`: give `raw` or `harmonics`"))
+}
+
 /// The training configuration these arguments describe: the authors' recipe with the overrides.
 pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     let mut network = crate::options::preset("--preset", &args.preset)?;
@@ -342,6 +373,8 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if let Some(channels) = args.head_channels {
         network.head_channels = channels;
     }
+    network.point_normals = args.normals;
+    network.point_yaw_frame_degrees = args.yaw_frame;
     match args.ablation {
         Ablation::NoDecoder => network.ablation.no_decoder = true,
         Ablation::AbsolutePosition => network.ablation.absolute_position = true,

@@ -2,7 +2,9 @@
 //! fresh scenes of a suite task, the cloud is sampled as a policy of each point count samples it
 //! (crop, FPS, seeded subset); the points that the renderer says lie on the object (the ground-truth
 //! hit of each point's pixel) are counted, and the object's yaw modulo `--period` is estimated from
-//! them alone by the smallest-area bounding rectangle of their top-down projection. No network is
+//! them alone by the smallest-area bounding rectangle of their top-down projection, and, a second
+//! estimate, from the surface normals of those of them on a side face (`geometry::pixel_normal`,
+//! the input of `--normals` networks) by their circular mean modulo `--period`. No network is
 //! involved: an estimator that is told which points are the object's and still misses the yaw says
 //! the cloud at that density does not carry it.
 
@@ -65,12 +67,32 @@ fn rectangle_yaw(xy: &[[f64; 2]], period: f64) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// The yaw in `[0, period)` degrees that the horizontal directions of `normals` agree on modulo
+/// `period` (their circular mean; a cube's four side faces give one yaw modulo 90).
+fn normals_yaw(normals: &[[f32; 3]], period: f64) -> f64 {
+    let (mut s, mut c) = (0.0f64, 0.0f64);
+    for n in normals {
+        let angle = f64::from(n[1]).atan2(f64::from(n[0])).to_degrees();
+        let (sa, ca) = (angle * 360.0 / period).to_radians().sin_cos();
+        s += sa;
+        c += ca;
+    }
+    (s.atan2(c).to_degrees() * period / 360.0).rem_euclid(period)
+}
+
+/// A normal at most this far from horizontal (its `|z|`) lies on a side face.
+const SIDE_FACE_MAX_Z: f32 = 0.5;
+
 /// One point count's figures.
 struct Row {
     points: usize,
     on_object: Vec<usize>,
     /// Yaw error of every scene with at least 3 points on the object.
     errors: Vec<f64>,
+    /// Points on a side face of the object, per scene.
+    on_side: Vec<usize>,
+    /// Yaw error from the side faces' normals of every scene with at least one such point.
+    normal_errors: Vec<f64>,
 }
 
 /// Runs the study and prints its table.
@@ -79,7 +101,13 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
     let mut rows: Vec<Row> = args
         .points
         .iter()
-        .map(|&points| Row { points, on_object: Vec::new(), errors: Vec::new() })
+        .map(|&points| Row {
+            points,
+            on_object: Vec::new(),
+            errors: Vec::new(),
+            on_side: Vec::new(),
+            normal_errors: Vec::new(),
+        })
         .collect();
     // The sampling of a policy of each point count (the preset does not change it).
     let configs = args
@@ -102,18 +130,28 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
                 &config.sampling,
                 Perturb::default(),
             )?;
-            let xy: Vec<[f64; 2]> = sampled
-                .cloud
-                .xyz
+            let on_object: Vec<usize> = (0..sampled.cloud.len())
+                .filter(|&i| study.hit(sampled.cloud.pixel[i]) == Some(study.object))
+                .collect();
+            let xy: Vec<[f64; 2]> = on_object
                 .iter()
-                .zip(&sampled.cloud.pixel)
-                .filter(|(_, pixel)| study.hit(**pixel) == Some(study.object))
-                .map(|(p, _)| [f64::from(p[0]), f64::from(p[1])])
+                .map(|&i| sampled.cloud.xyz[i])
+                .map(|p| [f64::from(p[0]), f64::from(p[1])])
                 .collect();
             row.on_object.push(xy.len());
             if xy.len() >= 3 {
                 let fit = rectangle_yaw(&xy, args.period);
                 row.errors.push(yaw_distance(fit, truth, args.period));
+            }
+            let side: Vec<[f32; 3]> = on_object
+                .iter()
+                .map(|&i| std::array::from_fn(|a| sampled.normal[3 * i + a]))
+                .filter(|n: &[f32; 3]| *n != [0.0; 3] && n[2].abs() < SIDE_FACE_MAX_Z)
+                .collect();
+            row.on_side.push(side.len());
+            if !side.is_empty() {
+                let fit = normals_yaw(&side, args.period);
+                row.normal_errors.push(yaw_distance(fit, truth, args.period));
             }
         }
     }
@@ -125,10 +163,10 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
     )?;
     writeln!(
         out,
-        "\n| points | on the object, mean (min-max) | scenes with ≥ 3 | yaw error, mean / median (deg) | within {}° |",
+        "\n| points | on the object, mean (min-max) | scenes with ≥ 3 | rectangle: yaw error, mean / median (deg) | within {0}° | on a side face, mean | normals: yaw error, mean / median (deg) | within {0}° |",
         args.tolerance
     )?;
-    writeln!(out, "|---:|---|---:|---|---:|")?;
+    writeln!(out, "|---:|---|---:|---|---:|---:|---|---:|")?;
     for row in &rows {
         let n = row.on_object.len().max(1) as f64;
         let mean = row.on_object.iter().sum::<usize>() as f64 / n;
@@ -136,22 +174,27 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
             row.on_object.iter().min().copied().unwrap_or(0),
             row.on_object.iter().max().copied().unwrap_or(0),
         );
-        let mut errors = row.errors.clone();
-        errors.sort_by(f64::total_cmp);
-        let (mean_error, median) = match errors.len() {
-            0 => ("—".to_string(), "—".to_string()),
-            k => (
-                format!("{:.1}", errors.iter().sum::<f64>() / k as f64),
-                format!("{:.1}", errors[k / 2]),
-            ),
+        let summary = |errors: &[f64]| {
+            let mut errors = errors.to_vec();
+            errors.sort_by(f64::total_cmp);
+            let within = errors.iter().filter(|&&e| e <= args.tolerance).count();
+            let within = format!("{:.0} %", 100.0 * within as f64 / n);
+            match errors.len() {
+                0 => ("— / —".to_string(), within),
+                k => (
+                    format!("{:.1} / {:.1}", errors.iter().sum::<f64>() / k as f64, errors[k / 2]),
+                    within,
+                ),
+            }
         };
-        let within = errors.iter().filter(|&&e| e <= args.tolerance).count();
+        let (rectangle, rectangle_within) = summary(&row.errors);
+        let (normals, normals_within) = summary(&row.normal_errors);
+        let side = row.on_side.iter().sum::<usize>() as f64 / n;
         writeln!(
             out,
-            "| {} | {mean:.1} ({min}-{max}) | {} | {mean_error} / {median} | {:.0} % |",
+            "| {} | {mean:.1} ({min}-{max}) | {} | {rectangle} | {rectangle_within} | {side:.1} | {normals} | {normals_within} |",
             row.points,
-            errors.len(),
-            100.0 * within as f64 / n
+            row.errors.len(),
         )?;
     }
     crate::stdout::write(format_args!("{out}"));
@@ -173,5 +216,22 @@ mod tests {
             assert!(yaw_distance(fit, turn, 90.0) <= 0.25, "turn {turn}: fit {fit}");
         }
         assert_eq!(yaw_distance(44.0, -44.0, 90.0), 2.0);
+    }
+
+    #[test]
+    fn the_normals_fit_reads_a_turned_cubes_side_faces_modulo_90() {
+        for turn in [-40.0f64, -12.5, 0.0, 30.0, 44.0] {
+            // Two of the four faces, as a camera sees them, with a little noise.
+            let normals: Vec<[f32; 3]> = [0.0f64, 90.0, 90.0, 0.0]
+                .iter()
+                .zip([1.0f64, -1.5, 0.5, 0.0])
+                .map(|(face, noise)| {
+                    let a = (turn + face + noise).to_radians();
+                    [a.cos() as f32, a.sin() as f32, 0.1]
+                })
+                .collect();
+            let fit = normals_yaw(&normals, 90.0);
+            assert!(yaw_distance(fit, turn, 90.0) <= 1.0, "turn {turn}: fit {fit}");
+        }
     }
 }

@@ -14,7 +14,7 @@ use crate::study_scene::{FIRST_SEED, StudyScene};
 use anyhow::Context;
 use sgrv2::data::proprioception;
 use sgrv2::geometry::RotationBins;
-use sgrv2::model::NetworkInput;
+use sgrv2::model::{BatchArrays, NetworkInput};
 use sgrv2::policy::{Perturb, PointSource, Policy, preprocess};
 use sgrv2::train::loss::DENSE_TEMPERATURE_OTHERS;
 use std::collections::BTreeMap;
@@ -109,15 +109,9 @@ pub fn yaw_probe(args: &YawProbeArgs) -> anyhow::Result<()> {
             &config.sampling,
             Perturb::default(),
         )?;
-        let input = NetworkInput::from_arrays(
-            &config.network,
-            1,
-            &points.xyz,
-            &points.rgb,
-            &proprioception(obs, 0),
-            None,
-            &device,
-        )?;
+        let proprio = proprioception(obs, 0);
+        let arrays = BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &proprio);
+        let input = NetworkInput::from_arrays(&config.network, &arrays, &device)?;
         let out = policy.model.forward(&input);
         let read = |t: burn::prelude::Tensor<3>| -> anyhow::Result<Vec<f32>> {
             t.into_data().try_into_vec::<f32>().map_err(|e| anyhow::anyhow!("{e:?}"))

@@ -28,7 +28,7 @@ pub struct Args {
 
 /// Runs `sgrv2 bench network`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    use sgrv2::model::NetworkInput;
+    use sgrv2::model::{BatchArrays, NetworkInput};
     let episode = sgrv2::data::rlbench::import_episode_dir(&args.episode)?;
     let bounds = SceneBounds::RLBENCH;
     let sampling = PointSampling::deterministic(args.points);
@@ -57,7 +57,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         config.num_points = args.points;
         let model = config.init(&device);
         let (t_plan, input) = time(args.repeats, || {
-            NetworkInput::from_arrays(&config, 1, &xyz, &rgb, &proprio, None, &device)
+            NetworkInput::from_arrays(
+                &config,
+                &BatchArrays::cloud(&xyz, &rgb, None, &proprio),
+                &device,
+            )
         });
         let input = input?;
         let (t_forward, _) = time(args.repeats, || {
