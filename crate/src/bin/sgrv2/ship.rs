@@ -205,6 +205,20 @@ fn card(
     if let Some(branch) = &branch {
         writeln!(s, "| semantic branch | {branch} |")?;
     }
+    let network = &config.policy.network;
+    if let Some(encoding) = network.point_normals {
+        let frame = network.point_yaw_frame_degrees.map_or(String::new(), |period| {
+            format!(
+                "; each point predicts the yaw in its own frame, its normal's azimuth folded into \
+                 {period} degrees (`model::yaw_frames`)"
+            )
+        });
+        writeln!(
+            s,
+            "| not the authors' | each point's surface normal as an input ({} encoding){frame} |",
+            encoding.name()
+        )?;
+    }
     writeln!(
         s,
         "| recipe | {} steps of batch {}, {} points, AdamW lr {} (warm-up {}, cosine), weight decay {}, \
