@@ -4,12 +4,14 @@
 //! hit of each point's pixel) are counted, and the object's yaw modulo `--period` is estimated from
 //! them alone by the smallest-area bounding rectangle of their top-down projection, and, a second
 //! estimate, from the surface normals of those of them on a side face (`geometry::pixel_normal`,
-//! the input of `--normals` networks) by their circular mean modulo `--period`. No network is
+//! the input of `--normals` networks; a side face as `model::yaw_frames` gives it a frame) by their
+//! circular mean modulo `--period`. No network is
 //! involved: an estimator that is told which points are the object's and still misses the yaw says
 //! the cloud at that density does not carry it.
 
 use crate::options::task as suite_task;
 use crate::study_scene::{FIRST_SEED, StudyScene};
+use sgrv2::model::yaw_frames::FRAME_MIN_HORIZONTAL;
 use sgrv2::policy::{Perturb, PointSource, PolicyConfig, preprocess};
 use std::fmt::Write as _;
 
@@ -80,9 +82,6 @@ fn normals_yaw(normals: &[[f32; 3]], period: f64) -> f64 {
     (s.atan2(c).to_degrees() * period / 360.0).rem_euclid(period)
 }
 
-/// A normal at most this far from horizontal (its `|z|`) lies on a side face.
-const SIDE_FACE_MAX_Z: f32 = 0.5;
-
 /// One point count's figures.
 struct Row {
     points: usize,
@@ -146,7 +145,7 @@ pub fn yaw_cue(args: &YawCueArgs) -> anyhow::Result<()> {
             let side: Vec<[f32; 3]> = on_object
                 .iter()
                 .map(|&i| std::array::from_fn(|a| sampled.normal[3 * i + a]))
-                .filter(|n: &[f32; 3]| *n != [0.0; 3] && n[2].abs() < SIDE_FACE_MAX_Z)
+                .filter(|n: &[f32; 3]| (n[0] * n[0] + n[1] * n[1]).sqrt() >= FRAME_MIN_HORIZONTAL)
                 .collect();
             row.on_side.push(side.len());
             if !side.is_empty() {
