@@ -176,6 +176,7 @@ pub fn shipped_steps(task: &str) -> usize {
 /// last fifth of it as the authors' do (every 800 of 20,000); the authors' 200 warm-up steps.
 pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_steps(task);
+    let yaw_frame = shipped_yaw_frame(task);
     Args {
         control: ControlArg::Keyframe,
         task: Some(task.into()),
@@ -200,8 +201,8 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_demo_augmentation: false,
         keep_table: false,
         detours: false,
-        normals: shipped_yaw_frame(task).map(|_| NormalEncoding::Harmonics),
-        yaw_frame: shipped_yaw_frame(task),
+        normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
+        yaw_frame,
         perturb_yaw: None,
         perturb_translation: None,
         dense_temperature: None,
