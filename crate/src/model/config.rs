@@ -117,9 +117,19 @@ pub struct SgrV2Config {
     /// cubes), or `None` as the authors' (every point in the world frame).
     #[config(default = "None")]
     pub point_yaw_frame_degrees: Option<f64>,
+    /// With `point_normals`: each point predicts the horizontal part of its translation offset in
+    /// its own frame, the azimuth of its normal (`model::yaw_frames`), when `Some(true)`; `None`
+    /// as the authors' (an option so that configurations written before it read).
+    #[config(default = "None")]
+    pub point_offset_frame: Option<bool>,
 }
 
 impl SgrV2Config {
+    /// Whether each point predicts its offset in its own frame (`point_offset_frame`).
+    pub fn offset_frame(&self) -> bool {
+        self.point_offset_frame == Some(true)
+    }
+
     fn preset(
         name: &str,
         blocks: Vec<usize>,
@@ -254,6 +264,20 @@ impl SgrV2Config {
                 );
             }
         }
+        if self.offset_frame() && self.point_normals.is_none() {
+            return bad(
+                "point_offset_frame",
+                "true".into(),
+                "a point's offset frame is its normal's: needs point_normals",
+            );
+        }
+        if self.offset_frame() && self.ablation.absolute_position {
+            return bad(
+                "point_offset_frame",
+                "true".into(),
+                "an offset frame turns offsets from the points: not with absolute_position",
+            );
+        }
         if let Some(encoder) = self.semantic_encoder {
             let Some(channels) = encoder.channels() else {
                 return bad(
@@ -324,7 +348,7 @@ mod tests {
     }
 
     #[test]
-    fn yaw_frames_need_normals_and_a_period_within_a_turn() {
+    fn point_frames_need_normals_and_a_yaw_period_within_a_turn() {
         let mut config = SgrV2Config::tiny();
         config.point_yaw_frame_degrees = Some(90.0);
         let error = config.validate().unwrap_err().to_string();
@@ -336,11 +360,19 @@ mod tests {
         assert!(config.validate().is_ok());
         config.point_yaw_frame_degrees = Some(400.0);
         assert!(config.validate().unwrap_err().to_string().contains("400"));
+        config.point_yaw_frame_degrees = None;
+        config.point_offset_frame = Some(true);
+        assert!(config.validate().is_ok());
+        config.ablation.absolute_position = true;
+        assert!(config.validate().unwrap_err().to_string().contains("absolute_position"));
+        config.point_normals = None;
+        assert!(config.validate().unwrap_err().to_string().contains("point_offset_frame"));
         // A configuration written before the options reads as the authors' network.
         let mut json: serde_json::Value = serde_json::to_value(SgrV2Config::tiny()).unwrap();
         let fields = json.as_object_mut().unwrap();
         fields.remove("point_normals");
         fields.remove("point_yaw_frame_degrees");
+        fields.remove("point_offset_frame");
         let old: SgrV2Config = serde_json::from_value(json).unwrap();
         assert_eq!(old, SgrV2Config::tiny());
     }

@@ -6,7 +6,7 @@
 use super::activation::Activation;
 use super::dense::DenseBlock;
 use super::trace::Trace;
-use super::yaw_frames::to_world_frame;
+use super::yaw_frames::{PointFrames, offsets_to_world, to_world_frame};
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
@@ -158,22 +158,26 @@ impl PointHeads {
         point_softmax(second.forward(first.forward(stem)))
     }
 
-    /// The points' z-axis rotation bins are turned from their own frames into the world's by
-    /// `yaw_frames` when given ([`super::yaw_frames`]).
+    /// The points' z-axis rotation bins and offsets are turned from their own frames into the
+    /// world's by `frames` where given ([`super::yaw_frames`]).
     ///
     /// # Shapes
-    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (normalized), `yaw_frames: [B, N, bins]` ->
+    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (normalized), `frames`: see [`PointFrames`] ->
     /// [`SgrV2Output`].
     pub fn forward(
         &self,
         features: Tensor<3>,
         xyz: Tensor<3>,
-        yaw_frames: Option<&Tensor<3, Int>>,
+        frames: PointFrames<'_>,
         trace: &mut Trace,
     ) -> SgrV2Output {
         let trans_stem = self.f_trans_stem.forward(features.clone()); // [B, N, C]
         trace.record("trans_stem".into(), &trans_stem);
         let offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
+        let offset = match frames.offset {
+            Some(turns) => offsets_to_world(offset, turns.clone()),
+            None => offset,
+        };
         let targets = if self.absolute_position { offset } else { offset + xyz };
         let point_targets = targets.clamp(-1.0, 1.0); // [B, N, 3]
         let w_trans = self.weights(&self.f_attention1, &self.f_attention2, trans_stem); // [B, N]
@@ -191,7 +195,7 @@ impl PointHeads {
             softmax(self.f_rot_grip_collision2.forward_outputs(hidden.clone(), start, len), 2)
         };
         let mut rotation: Vec<Tensor<3>> = (0..3).map(|a| group(a * bins, bins)).collect(); // 3 x [B, N, bins]
-        if let Some(index) = yaw_frames {
+        if let Some(index) = frames.yaw {
             rotation[2] = to_world_frame(rotation[2].clone(), index.clone());
         }
         let point_probs =

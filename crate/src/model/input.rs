@@ -6,7 +6,7 @@ use super::config::SgrV2Config;
 use super::error::ModelError;
 use super::plan::{BatchPlan, CloudPlan};
 use super::semantic::taps::{PixelTaps, TapTensors};
-use super::yaw_frames::{frame_shifts, world_index};
+use super::yaw_frames::{frame_shifts, offset_turns, world_index};
 use crate::geometry::Point;
 use burn::prelude::*;
 
@@ -22,6 +22,9 @@ pub struct NetworkInput {
     /// `[B, N, bins]` the gather index that turns each point's z-axis rotation bins from its own
     /// yaw frame into the world's, for a network with `point_yaw_frame_degrees`.
     pub yaw_frames: Option<Tensor<3, Int>>,
+    /// `[B, N, 2]` the cosine and sine of each point's offset frame, for a network with
+    /// `point_offset_frame`.
+    pub offset_frames: Option<Tensor<3>>,
     /// `[B, 4]` `[gripper_open, finger_left, finger_right, time]`.
     pub proprio: Tensor<2>,
     /// The semantic branch's input, for a network with the semantic slot.
@@ -179,12 +182,16 @@ impl NetworkInput {
             let index = world_index(&frame_shifts(normal, period, bins), bins);
             Tensor::from_data(TensorData::new(index, [batch, n, bins]), device)
         });
+        let offset_frames = normal.filter(|_| config.offset_frame()).map(|normal| {
+            Tensor::from_data(TensorData::new(offset_turns(normal), [batch, n, 2]), device)
+        });
         Ok(Self {
             xyz: Tensor::from_data(TensorData::new(xyz.to_vec(), [batch, n, 3]), device),
             rgb: Tensor::from_data(TensorData::new(rgb.to_vec(), [batch, n, 3]), device),
             normal: normal
                 .map(|v| Tensor::from_data(TensorData::new(v.to_vec(), [batch, n, 3]), device)),
             yaw_frames,
+            offset_frames,
             proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
             semantic,
             plan: BatchPlan::new(plans, config.backbone.nsample, device),

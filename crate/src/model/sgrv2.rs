@@ -16,6 +16,7 @@ use super::point_features::{NormalEncoding, normal_embedding, point_features, st
 use super::seg_head::SegHead;
 use super::semantic::SemanticTrunk;
 use super::trace::Trace;
+use super::yaw_frames::PointFrames;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
@@ -229,7 +230,12 @@ impl SgrV2 {
         let semantic = self.semantic_features(input, trace);
         let (head, xyz) = self.point_network.forward(features, semantic.clone(), input, trace);
         // With no decoder the one prediction has no point, so no frame of its own.
-        let frames = self.point_network.decoder.as_ref().and(input.yaw_frames.as_ref());
+        let frames = match self.point_network.decoder {
+            Some(_) => {
+                PointFrames { yaw: input.yaw_frames.as_ref(), offset: input.offset_frames.as_ref() }
+            }
+            None => PointFrames::default(),
+        };
         SgrV2Output { semantic, ..self.heads.forward(head.swap_dims(1, 2), xyz, frames, trace) }
     }
 

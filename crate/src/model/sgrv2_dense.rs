@@ -51,6 +51,13 @@ impl SgrV2Config {
                 reason: "dense control predicts a continuous turn, not yaw bins in a frame".into(),
             });
         }
+        if self.offset_frame() {
+            return Err(ModelError::Config {
+                field: "point_offset_frame".into(),
+                value: "true".into(),
+                reason: "built for the keyframe heads' offsets only".into(),
+            });
+        }
         self.validate()?;
         let backbone = &self.backbone;
         let channels = backbone.stage_channels();

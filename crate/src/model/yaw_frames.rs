@@ -1,9 +1,12 @@
-//! Each point's own yaw frame, for a network with `point_yaw_frame_degrees` (and `point_normals`):
-//! a point on a vertical face predicts the rotation's z-axis bins relative to the azimuth of its
-//! surface normal, folded into the period, and its distribution is turned back into the world
-//! frame before the aggregation and the dense loss; a point on a level surface predicts in the
-//! world frame. The z Euler angle is applied last, so a turn of the world about the vertical moves
-//! it, and its bins, by exactly that turn.
+//! Each point's own yaw frame, from its surface normal (a network with `point_normals`): a point on
+//! a vertical face predicts relative to the azimuth of its normal, and its prediction is turned back
+//! into the world frame before the aggregation and the dense loss; a point on a level surface
+//! predicts in the world frame.
+//! - `point_yaw_frame_degrees`: the rotation's z-axis bins, the azimuth folded into the period. The
+//!   z Euler angle is applied last, so a turn of the world about the vertical moves it, and its bins,
+//!   by exactly that turn.
+//! - `point_offset_frame`: the horizontal part of the translation offset, the azimuth unfolded (the
+//!   normal points out of its face, so a face's own frame has no symmetry to fold).
 // NOTE: not the authors'. It is the rotation's counterpart of SGRv2's relative position: the points
 // on a cube's side faces, whose normals' azimuths folded into 90 degrees are the cube's yaw, then
 // share one relative target whatever the cube's turn, so they need not read the turn from their
@@ -37,6 +40,48 @@ pub fn frame_shifts(normal: &[f32], period_degrees: f64, bins: usize) -> Vec<i64
             (folded / resolution).round() as i64
         })
         .collect()
+}
+
+/// The frames a forward pass turns the points' predictions from (none: the world's).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PointFrames<'a> {
+    /// `[B, N, bins]` the gather index of the z-axis rotation bins ([`world_index`]).
+    pub yaw: Option<&'a Tensor<3, Int>>,
+    /// `[B, N, 2]` the cosine and sine of the offsets' turn ([`offset_turns`]).
+    pub offset: Option<&'a Tensor<3>>,
+}
+
+/// Each point's offset-frame turn as its cosine and sine: the azimuth of its normal, or no turn
+/// (`[1, 0]`) for a point on a level surface or without a normal.
+///
+/// # Shapes
+/// `normal: [N * 3]` -> `[N * 2]`.
+pub fn offset_turns(normal: &[f32]) -> Vec<f32> {
+    normal
+        .chunks_exact(3)
+        .flat_map(|n| {
+            let horizontal = (n[0] * n[0] + n[1] * n[1]).sqrt();
+            if horizontal < FRAME_MIN_HORIZONTAL {
+                [1.0, 0.0]
+            } else {
+                [n[0] / horizontal, n[1] / horizontal]
+            }
+        })
+        .collect()
+}
+
+/// The points' offsets turned from their frames into the world's: `x' = c x - s y`,
+/// `y' = s x + c y`, `z' = z`.
+///
+/// # Shapes
+/// `offset: [B, N, 3]`, `turns: [B, N, 2]` (cosine, sine) -> `[B, N, 3]`.
+pub fn offsets_to_world(offset: Tensor<3>, turns: Tensor<3>) -> Tensor<3> {
+    let axis = |t: &Tensor<3>, i: usize| t.clone().narrow(2, i, 1);
+    let (x, y, z) = (axis(&offset, 0), axis(&offset, 1), axis(&offset, 2));
+    let (c, s) = (axis(&turns, 0), axis(&turns, 1));
+    let world_x = c.clone() * x.clone() - s.clone() * y.clone();
+    let world_y = s * x + c * y;
+    Tensor::cat(vec![world_x, world_y, z], 2)
 }
 
 /// The gather index that turns per-point distributions from their frames into the world's: world
@@ -75,6 +120,65 @@ mod tests {
         assert_eq!(frame_shifts(&normal, 90.0, 72), vec![4, 4, 4, 4, 0, 0]);
         // Over a whole turn each face keeps its own azimuth.
         assert_eq!(frame_shifts(&normal, 360.0, 72)[..4], [4, 22, -32, -14]);
+    }
+
+    #[test]
+    fn an_offset_turns_with_its_points_normal_and_level_points_keep_the_worlds() {
+        let device = Device::flex();
+        // A face looking along +y (a quarter turn), one looking along -x, a level point.
+        let normal = [0.0, 1.0, 0.0, -2.0, 0.0, 0.0, 0.1, 0.0, 0.99];
+        let turns = offset_turns(&normal);
+        assert_eq!(turns, vec![0.0, 1.0, -1.0, 0.0, 1.0, 0.0]);
+        // Each point's offset "0.1 along my normal, 0.2 up".
+        let offset = Tensor::<3>::from_data(
+            TensorData::new([0.1f32, 0.0, 0.2].repeat(3), [1, 3, 3]),
+            &device,
+        );
+        let turns = Tensor::<3>::from_data(TensorData::new(turns, [1, 3, 2]), &device);
+        let world: Vec<f32> = offsets_to_world(offset, turns).into_data().try_to_vec().unwrap();
+        let expected = [0.0, 0.1, 0.2, -0.1, 0.0, 0.2, 0.1, 0.0, 0.2];
+        for (w, e) in world.iter().zip(expected) {
+            assert!((w - e).abs() < 1e-6, "{world:?}");
+        }
+    }
+
+    #[test]
+    fn a_network_turns_each_points_offset_by_its_frame() {
+        use crate::model::point_features::NormalEncoding;
+        use crate::model::{BatchArrays, NetworkInput, SgrV2Config};
+        let device = Device::flex();
+        let mut config = SgrV2Config::tiny();
+        config.point_normals = Some(NormalEncoding::Harmonics);
+        let model = config.init(&device);
+        let n = 256;
+        let xyz: Vec<f32> =
+            (0..3 * n).map(|i| ((i * 37 % 101) as f32 / 101.0 - 0.5) * 0.6).collect();
+        let rgb = vec![0.2f32; 3 * n];
+        // Every other point on a vertical face looking along (i degrees); the rest level.
+        let normal: Vec<f32> = (0..n)
+            .flat_map(|i| {
+                let (s, c) = (i as f32).to_radians().sin_cos();
+                if i % 2 == 0 { [c, s, 0.0] } else { [0.0, 0.0, 1.0] }
+            })
+            .collect();
+        let arrays = BatchArrays::cloud(&xyz, &rgb, Some(&normal), &[1.0, 0.04, 0.04, 1.0]);
+        let offsets = |config: &SgrV2Config| -> Vec<f32> {
+            let input = NetworkInput::from_arrays(config, &arrays, &device).unwrap();
+            let targets: Vec<f32> =
+                model.forward(&input).point_targets.into_data().try_to_vec().unwrap();
+            targets.iter().zip(&xyz).map(|(t, p)| t - p).collect()
+        };
+        let world = offsets(&config);
+        config.point_offset_frame = Some(true);
+        let turned = offsets(&config);
+        for (i, (w, t)) in world.chunks(3).zip(turned.chunks(3)).enumerate() {
+            let (s, c) = if i % 2 == 0 { (i as f32).to_radians().sin_cos() } else { (0.0, 1.0) };
+            let expected = [c * w[0] - s * w[1], s * w[0] + c * w[1], w[2]];
+            for k in 0..3 {
+                assert!((t[k] - expected[k]).abs() < 1e-5, "point {i}: {t:?} vs {expected:?}");
+            }
+        }
+        assert!(world.iter().zip(&turned).any(|(a, b)| (a - b).abs() > 1e-3), "nothing turned");
     }
 
     #[test]

@@ -207,12 +207,18 @@ fn card(
     }
     let network = &config.policy.network;
     if let Some(encoding) = network.point_normals {
-        let frame = network.point_yaw_frame_degrees.map_or(String::new(), |period| {
+        let mut frame = network.point_yaw_frame_degrees.map_or(String::new(), |period| {
             format!(
                 "; each point predicts the yaw in its own frame, its normal's azimuth folded into \
                  {period} degrees (`model::yaw_frames`)"
             )
         });
+        if network.offset_frame() {
+            frame.push_str(
+                "; each point predicts its offset's horizontal part in its normal's frame \
+                 (`model::yaw_frames`)",
+            );
+        }
         writeln!(
             s,
             "| not the authors' | each point's surface normal as an input ({} encoding){frame} |",

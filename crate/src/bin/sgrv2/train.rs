@@ -133,6 +133,10 @@ pub struct Args {
     /// into this period in degrees (90 for cubes; `point_yaw_frame_degrees`, not the authors').
     #[arg(long, requires = "normals")]
     yaw_frame: Option<f64>,
+    /// With `--normals`: each point predicts the horizontal part of its translation offset in its
+    /// own frame, its normal's azimuth (`point_offset_frame`, not the authors').
+    #[arg(long, requires = "normals")]
+    offset_frame: bool,
     /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
     /// perturbation and turns nothing).
     #[arg(long)]
@@ -140,6 +144,9 @@ pub struct Args {
     /// Largest translation of the SE(3) perturbation per axis in metres (authors: 0.125).
     #[arg(long)]
     perturb_translation: Option<f64>,
+    /// Probability that a sample's colours are all set to 0 (authors: 0.4 for keyframe control).
+    #[arg(long)]
+    colour_drop: Option<f64>,
     /// Temperature of the dense rotation / gripper / collision weights `softmax(-d / t)`, in
     /// normalized units (authors: 0.3).
     #[arg(long)]
@@ -203,8 +210,10 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         detours: false,
         normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
         yaw_frame,
+        offset_frame: false,
         perturb_yaw: None,
         perturb_translation: None,
+        colour_drop: None,
         dense_temperature: None,
         yaw_label: YawLabel::Expert,
         out,
@@ -326,9 +335,11 @@ impl Args {
             }
         }
         flag("seed", self.seed.to_string());
-        for (name, value) in
-            [("perturb-yaw", self.perturb_yaw), ("perturb-translation", self.perturb_translation)]
-        {
+        for (name, value) in [
+            ("perturb-yaw", self.perturb_yaw),
+            ("perturb-translation", self.perturb_translation),
+            ("colour-drop", self.colour_drop),
+        ] {
             if let Some(value) = value {
                 flag(name, value.to_string());
             }
@@ -348,6 +359,7 @@ impl Args {
             ("no-demo-augmentation", self.no_demo_augmentation),
             ("keep-table", self.keep_table),
             ("detours", self.detours),
+            ("offset-frame", self.offset_frame),
             ("resume", self.resume),
         ] {
             if set {
@@ -376,6 +388,7 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     }
     network.point_normals = args.normals;
     network.point_yaw_frame_degrees = args.yaw_frame;
+    network.point_offset_frame = args.offset_frame.then_some(true);
     match args.ablation {
         Ablation::NoDecoder => network.ablation.no_decoder = true,
         Ablation::AbsolutePosition => network.ablation.absolute_position = true,
@@ -427,6 +440,9 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if let Some(metres) = args.perturb_translation {
         config.augmentation.translation = metres;
     }
+    if let Some(p) = args.colour_drop {
+        config.augmentation.colour_drop = p;
+    }
     if let (YawLabel::Expert, Some(task)) = (args.yaw_label, &args.task) {
         config.augmentation.label_yaw = crate::options::task(task)?.expert_yaw();
     }
@@ -447,10 +463,14 @@ fn dense_train_config(
     args: &Args,
     network: sgrv2::model::SgrV2Config,
 ) -> anyhow::Result<TrainConfig> {
-    if args.semantic.is_some() || args.perturb_yaw.is_some() || args.perturb_translation.is_some() {
+    if args.semantic.is_some()
+        || args.perturb_yaw.is_some()
+        || args.perturb_translation.is_some()
+        || args.colour_drop.is_some()
+    {
         anyhow::bail!(
-            "--control dense: --semantic, --perturb-yaw and --perturb-translation are keyframe \
-             options (dense control trains without augmentation or the semantic branch)"
+            "--control dense: --semantic, --perturb-yaw, --perturb-translation and --colour-drop \
+             are keyframe options (dense control trains without augmentation or the semantic branch)"
         );
     }
     let mut policy = PolicyConfig::dense(network.clone());
