@@ -49,6 +49,24 @@ fn every_expert_succeeds_on_100_seeds_and_its_keyframes_are_recovered() {
 }
 
 #[test]
+fn the_experts_keyframes_snapped_to_the_policys_rotation_bins_succeed() {
+    // What a policy can at best do: its rotations are bin centres, up to 2.5 degrees off.
+    for task in all_tasks() {
+        for seed in 100_000..100_050 {
+            let mut env = Env::new(task, seed, Palette::Training);
+            let mut result = None;
+            for w in &task.expert(env.scene()) {
+                let mut action = expert_action(w);
+                action.rotation = RotationBins::from_quaternion(&action.rotation).to_quaternion();
+                result = Some(env.step(&action));
+            }
+            let result = result.unwrap();
+            assert!(result.success, "{} seed {seed}: {result:?}", task.name());
+        }
+    }
+}
+
+#[test]
 fn the_unseen_palette_keeps_every_layout_and_recolours_only_the_distractors() {
     use sgrv2::sim::palette::COLOURS;
     use sgrv2::sim::tasks::reset;

@@ -19,9 +19,14 @@ const STEP_RADIANS: f64 = 2.0 * std::f64::consts::PI / 180.0;
 const CONTACT_MARGIN: f64 = 0.001;
 /// A grasped handle slips out when the gripper strays this far from it.
 const SLIP_DISTANCE: f64 = 0.03;
-/// Grasping needs the gripper's closing axis aligned with a face of the object within this factor
-/// of its half width (about 10 degrees).
-const ALIGNMENT: f64 = 1.16;
+/// Grasping needs the gripper's closing axis within this angle of the normal of a face the fingers
+/// can close on (degrees).
+// NOTE: the rule was "the object's half width along the closing axis within 1.16 of its face's",
+// 10 degrees for a cube but 1.5 for the tap's and the drawer's handles (1 cm half thick, 5.5-6 cm
+// half long), tighter than the policy's 5-degree rotation bins: the expert's own keyframes snapped
+// to the bins grasped in 28 of 50 seeds of open_drawer and of turn_tap (`tests/suite.rs`). A
+// parallel gripper closing on a bar a few degrees off squares it up instead.
+const ALIGNMENT_DEGREES: f64 = 10.0;
 
 /// Why a motion stopped short.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -254,11 +259,10 @@ pub fn actuate(scene: &mut Scene, open: bool) {
             && local.z <= 0.005
             && local.z >= -FINGER_LENGTH;
         let half_width = b.half_width_along(&closing);
-        let thinnest = (0..3)
-            .filter(|&a| b.axes.column(a).dot(&closing).abs() > 0.5)
-            .map(|a| b.half[a])
-            .fold(f64::INFINITY, f64::min);
-        let aligned = half_width <= thinnest * ALIGNMENT;
+        let aligned = (0..3).any(|a| {
+            b.axes.column(a).dot(&closing).abs() >= ALIGNMENT_DEGREES.to_radians().cos()
+                && 2.0 * b.half[a] <= MAX_GAP
+        });
         if within && aligned && 2.0 * half_width <= MAX_GAP {
             let distance = local.norm();
             if best.is_none_or(|(_, d, _)| distance < d) {

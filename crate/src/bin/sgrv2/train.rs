@@ -167,13 +167,14 @@ pub struct Args {
 /// Optimizer steps of a suite task's shipped model (batch 8). A yaw that is the same in every scene
 /// (reach_target, push_button: the `fixed` rule) is learned by step 100; one that must be read from
 /// the scene is learned late (docs/studies/rotation.md, sections 6, 9 and 12), so those tasks get
-/// longer, open_drawer, whose rotation loss was still falling at 6,000, the longest.
+/// longer; with its frames open_drawer's yaw is read by step 100 (section 19) and 6,000 do, and
+/// turn_tap's at twice the points (its handle's sides are 2 cm tall) by step 250, 3,000 of them.
 // NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
 // these budgets fit a session here (12,000 steps: about 1.5 hours alone, 2 side by side).
 pub fn shipped_steps(task: &str) -> usize {
     match task {
         "reach_target" | "push_button" => 1500,
-        "open_drawer" => 12_000,
+        "turn_tap" => 3000,
         _ => 6000,
     }
 }
@@ -183,7 +184,7 @@ pub fn shipped_steps(task: &str) -> usize {
 /// last fifth of it as the authors' do (every 800 of 20,000); the authors' 200 warm-up steps.
 pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_steps(task);
-    let yaw_frame = shipped_yaw_frame(task);
+    let frames = shipped_frames(task);
     Args {
         control: ControlArg::Keyframe,
         task: Some(task.into()),
@@ -197,7 +198,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         lr: None,
         warmup: None,
         checkpoint_every: Some(steps / 25),
-        points: None,
+        points: frames.points,
         width: None,
         head_channels: None,
         semantic: None,
@@ -208,9 +209,9 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         no_demo_augmentation: false,
         keep_table: false,
         detours: false,
-        normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
-        yaw_frame,
-        offset_frame: false,
+        normals: (frames.yaw.is_some() || frames.offset).then_some(NormalEncoding::Harmonics),
+        yaw_frame: frames.yaw,
+        offset_frame: frames.offset,
         perturb_yaw: None,
         perturb_translation: None,
         colour_drop: None,
@@ -222,15 +223,41 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
     }
 }
 
-/// The yaw-frame period of a shipped keyframe model (with the normals' harmonics): the fold of its
-/// task's expert, for the tasks whose expert folds the yaw (the cubes: 90 degrees).
+/// The per-point frames of a shipped keyframe model (`model::yaw_frames`; with the normals'
+/// harmonics when it has any).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShippedFrames {
+    /// The yaw frame's period in degrees.
+    pub yaw: Option<f64>,
+    /// Whether the offsets have frames.
+    pub offset: bool,
+    /// The points, where the frames need more than the preset's 1,024 to see the faces.
+    pub points: Option<usize>,
+}
+
+/// The frames of a shipped model: the expert's fold as the yaw frame's period for the tasks whose
+/// expert folds the yaw (the cubes: 90 degrees); open_drawer's cabinet, whose front's normal is the
+/// pull, a whole turn for the yaw and frames for the offsets; turn_tap's handle, a bar the same
+/// every half turn as the gripper is, whose long sides' normals (folded into +-90 degrees) turn
+/// with the grasp's yaw, at 2,048 points (1,024 put 2.0 points on its sides, 2,048 put 7.0:
+/// `sgrv2 study yaw-cue --task turn_tap --object tap_handle --period 180`).
 // NOTE: pick_and_lift, 3,000 steps otherwise as shipped: offline yaw error 23.2 -> 2.9 degrees and
-// closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18). The other
-// tasks are not yet measured with frames.
-pub fn shipped_yaw_frame(task: &str) -> Option<f64> {
-    match task_by_name(task)?.expert_yaw() {
-        ExpertYaw::TurnsModulo { period_degrees } => Some(period_degrees),
-        ExpertYaw::Turns | ExpertYaw::Fixed => None,
+// closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18);
+// open_drawer, 3,000 steps: the pull's error 5.1 -> 1.7 cm and the closed loop 12 -> 26 % (the
+// model of 12,000 steps without frames; section 19); turn_tap at 2,048 points: the rotation loss
+// at 1.5 by step 250 (3.4 at 1,024 points, 3.1 with a whole turn's frame). The other tasks are not
+// yet measured with them.
+pub fn shipped_frames(task: &str) -> ShippedFrames {
+    match task {
+        "open_drawer" => return ShippedFrames { yaw: Some(360.0), offset: true, points: None },
+        "turn_tap" => return ShippedFrames { yaw: Some(180.0), offset: false, points: Some(2048) },
+        _ => {}
+    }
+    match task_by_name(task).map(|t| t.expert_yaw()) {
+        Some(ExpertYaw::TurnsModulo { period_degrees }) => {
+            ShippedFrames { yaw: Some(period_degrees), ..ShippedFrames::default() }
+        }
+        _ => ShippedFrames::default(),
     }
 }
 
