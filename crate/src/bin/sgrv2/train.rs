@@ -167,14 +167,16 @@ pub struct Args {
 /// Optimizer steps of a suite task's shipped model (batch 8). A yaw that is the same in every scene
 /// (reach_target, push_button: the `fixed` rule) is learned by step 100; one that must be read from
 /// the scene is learned late (docs/studies/rotation.md, sections 6, 9 and 12), so those tasks get
-/// longer; with its frames open_drawer's yaw is read by step 100 (section 19) and 6,000 do, and
-/// turn_tap's at twice the points (its handle's sides are 2 cm tall) by step 250, 3,000 of them.
+/// longer; with its frames open_drawer's yaw is read by step 100 (section 19) and 6,000 do,
+/// turn_tap's at twice the points (its handle's sides are 2 cm tall) by step 250, 3,000 of them,
+/// and without demo augmentation ([`shipped_demo_augmentation`]) stack_blocks and
+/// put_item_in_drawer fit in 3,000.
 // NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
 // these budgets fit a session here (12,000 steps: about 1.5 hours alone, 2 side by side).
 pub fn shipped_steps(task: &str) -> usize {
     match task {
         "reach_target" | "push_button" => 1500,
-        "turn_tap" => 3000,
+        "turn_tap" | "stack_blocks" | "put_item_in_drawer" => 3000,
         _ => 6000,
     }
 }
@@ -206,7 +208,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         semantic_weights: None,
         seed: 0,
         no_augmentation: false,
-        no_demo_augmentation: false,
+        no_demo_augmentation: !shipped_demo_augmentation(task),
         keep_table: false,
         detours: false,
         normals: (frames.yaw.is_some() || frames.offset).then_some(NormalEncoding::Harmonics),
@@ -259,6 +261,19 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
         }
         _ => ShippedFrames::default(),
     }
+}
+
+/// Whether a shipped keyframe model trains with the authors' demo augmentation (every 10th frame
+/// also a start): all but the two tasks whose six keyframes change the gripper twice.
+// NOTE: the authors' demo augmentation pairs frames on the way to a keyframe with that keyframe,
+// and the frame of the arrival with the next one: 12 cm above the red block, stack_blocks' gripper
+// is told to stay open from the frames before and to descend and close from the one after, and the
+// closed loop only ever sees the arrival. With it stack_blocks' gripper loss was still 0.6 at step
+// 1,000 and the model predicted the arrival's keyframe again (0 % on seeds 100000-100049); without
+// it, 3,000 steps otherwise as shipped, the gripper loss is 0.28 and the closed loop 86 %;
+// put_item_in_drawer's goes from 2 to 32 % (docs/studies/rotation.md, section 20).
+pub fn shipped_demo_augmentation(task: &str) -> bool {
+    !matches!(task, "stack_blocks" | "put_item_in_drawer")
 }
 
 /// Demonstrations of a shipped dense model (seeds 0-19).
