@@ -169,14 +169,13 @@ pub struct Args {
 /// the scene is learned late (docs/studies/rotation.md, sections 6, 9 and 12), so those tasks get
 /// longer; with its frames open_drawer's yaw is read by step 100 (section 19) and 6,000 do,
 /// turn_tap's at twice the points (its handle's sides are 2 cm tall) by step 250, 3,000 of them,
-/// and without demo augmentation ([`shipped_demo_augmentation`]) stack_blocks and
-/// put_item_in_drawer fit in 3,000.
+/// and without demo augmentation ([`shipped_demo_augmentation`]) the cube tasks fit in 3,000.
 // NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
 // these budgets fit a session here (12,000 steps: about 1.5 hours alone, 2 side by side).
 pub fn shipped_steps(task: &str) -> usize {
     match task {
         "reach_target" | "push_button" => 1500,
-        "turn_tap" | "stack_blocks" | "put_item_in_drawer" => 3000,
+        "turn_tap" | "stack_blocks" | "put_item_in_drawer" | "pick_and_lift" => 3000,
         _ => 6000,
     }
 }
@@ -242,7 +241,8 @@ pub struct ShippedFrames {
 /// pull, a whole turn for the yaw and frames for the offsets; turn_tap's handle, a bar the same
 /// every half turn as the gripper is, whose long sides' normals (folded into +-90 degrees) turn
 /// with the grasp's yaw, at 2,048 points (1,024 put 2.0 points on its sides, 2,048 put 7.0:
-/// `sgrv2 study yaw-cue --task turn_tap --object tap_handle --period 180`).
+/// `sgrv2 study yaw-cue --task turn_tap --object tap_handle --period 180`); put_item_in_drawer's
+/// 4 cm item at 2,048 points too (2.1 points on a side face at 1,024, 4.7 at 2,048).
 // NOTE: pick_and_lift, 3,000 steps otherwise as shipped: offline yaw error 23.2 -> 2.9 degrees and
 // closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18);
 // open_drawer, 3,000 steps: the pull's error 5.1 -> 1.7 cm and the closed loop 12 -> 26 % (the
@@ -253,6 +253,9 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
     match task {
         "open_drawer" => return ShippedFrames { yaw: Some(360.0), offset: true, points: None },
         "turn_tap" => return ShippedFrames { yaw: Some(180.0), offset: false, points: Some(2048) },
+        "put_item_in_drawer" => {
+            return ShippedFrames { yaw: Some(90.0), offset: false, points: Some(2048) };
+        }
         _ => {}
     }
     match task_by_name(task).map(|t| t.expert_yaw()) {
@@ -264,16 +267,18 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
 }
 
 /// Whether a shipped keyframe model trains with the authors' demo augmentation (every 10th frame
-/// also a start): all but the two tasks whose six keyframes change the gripper twice.
+/// also a start): all but the cube tasks, whose grasp follows an arrival above the cube.
 // NOTE: the authors' demo augmentation pairs frames on the way to a keyframe with that keyframe,
 // and the frame of the arrival with the next one: 12 cm above the red block, stack_blocks' gripper
 // is told to stay open from the frames before and to descend and close from the one after, and the
 // closed loop only ever sees the arrival. With it stack_blocks' gripper loss was still 0.6 at step
 // 1,000 and the model predicted the arrival's keyframe again (0 % on seeds 100000-100049); without
 // it, 3,000 steps otherwise as shipped, the gripper loss is 0.28 and the closed loop 86 %;
-// put_item_in_drawer's goes from 2 to 32 % (docs/studies/rotation.md, section 20).
+// put_item_in_drawer's goes from 2 to 32 % at 1,024 points and 76 % at 2,048 (6 % at 2,048 with it),
+// pick_and_lift's from 78 % (6,000 steps) to 84 % (3,000). open_drawer, 3,000 steps without it:
+// 48 % against 50 % at 6,000 with it, so it keeps it (docs/studies/rotation.md, section 20).
 pub fn shipped_demo_augmentation(task: &str) -> bool {
-    !matches!(task, "stack_blocks" | "put_item_in_drawer")
+    !matches!(task, "stack_blocks" | "put_item_in_drawer" | "pick_and_lift")
 }
 
 /// Demonstrations of a shipped dense model (seeds 0-19).
