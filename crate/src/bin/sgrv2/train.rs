@@ -250,19 +250,17 @@ pub struct ShippedFrames {
 // at 1.5 by step 250 (3.4 at 1,024 points, 3.1 with a whole turn's frame). The other tasks are not
 // yet measured with them.
 pub fn shipped_frames(task: &str) -> ShippedFrames {
+    let expert_fold = match task_by_name(task).map(|t| t.expert_yaw()) {
+        Some(ExpertYaw::TurnsModulo { period_degrees }) => Some(period_degrees),
+        _ => None,
+    };
     match task {
-        "open_drawer" => return ShippedFrames { yaw: Some(360.0), offset: true, points: None },
-        "turn_tap" => return ShippedFrames { yaw: Some(180.0), offset: false, points: Some(2048) },
+        "open_drawer" => ShippedFrames { yaw: Some(360.0), offset: true, points: None },
+        "turn_tap" => ShippedFrames { yaw: Some(180.0), offset: false, points: Some(2048) },
         "put_item_in_drawer" => {
-            return ShippedFrames { yaw: Some(90.0), offset: false, points: Some(2048) };
+            ShippedFrames { yaw: expert_fold, offset: false, points: Some(2048) }
         }
-        _ => {}
-    }
-    match task_by_name(task).map(|t| t.expert_yaw()) {
-        Some(ExpertYaw::TurnsModulo { period_degrees }) => {
-            ShippedFrames { yaw: Some(period_degrees), ..ShippedFrames::default() }
-        }
-        _ => ShippedFrames::default(),
+        _ => ShippedFrames { yaw: expert_fold, ..ShippedFrames::default() },
     }
 }
 
