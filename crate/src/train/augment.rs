@@ -1,7 +1,8 @@
 //! The authors' data augmentation for keyframe training: a random SE(3) perturbation about the
 //! keyframe — a translation of up to +-0.125 m per axis and a yaw of up to +-45 degrees in 5-degree
 //! steps about the keyframe position — applied to the points and the target together (re-drawn when
-//! the moved target would leave the bounds), and colour drop (all colours of a sample zeroed with
+//! the moved target, or optionally any keyframe of its demonstration, would leave the bounds), and
+//! colour drop (all colours of a sample zeroed with
 //! probability 0.4). The rotation label answers the yaw as the task's expert would ([`ExpertYaw`]):
 //! the authors turn it with the scene.
 
@@ -30,6 +31,14 @@ pub struct Augmentation {
     // shows the turn. The suite's tasks say what their expert does.
     #[serde(default)]
     pub label_yaw: ExpertYaw,
+    /// Re-draw until every keyframe of the sample's demonstration stays inside the bounds, not only
+    /// its target (older configurations: the authors' target only).
+    // NOTE: the authors check the target alone, which at +-45 degrees about it keeps the rest of a
+    // suite scene in view (0.9 % of slide_block_to_color_target's samples put another keyframe
+    // outside); a whole turn about the target puts one outside in 29 % of them, where the block or
+    // the square it is pushed to is cropped away while the label still points at it.
+    #[serde(default)]
+    pub whole_demo_in_bounds: bool,
 }
 
 impl Default for Augmentation {
@@ -40,6 +49,7 @@ impl Default for Augmentation {
             yaw_step_degrees: 5.0,
             colour_drop: 0.4,
             label_yaw: ExpertYaw::Turns,
+            whole_demo_in_bounds: false,
         }
     }
 }
@@ -53,6 +63,7 @@ impl Augmentation {
             yaw_step_degrees: 5.0,
             colour_drop: 0.0,
             label_yaw: ExpertYaw::Turns,
+            whole_demo_in_bounds: false,
         }
     }
 }
@@ -77,10 +88,12 @@ impl Perturbation {
         Self { translation: [0.0; 3], yaw: 0.0, pivot }
     }
 
-    /// Draws a perturbation about `action`'s position that keeps it inside `bounds`.
+    /// Draws a perturbation about `action`'s position that keeps it inside `bounds`, and with
+    /// [`Augmentation::whole_demo_in_bounds`] the `demo_keyframes` positions too.
     pub fn draw(
         aug: &Augmentation,
         action: &KeyframeAction,
+        demo_keyframes: &[[f64; 3]],
         bounds: &SceneBounds,
         rng: &mut ChaCha8Rng,
     ) -> Self {
@@ -99,7 +112,9 @@ impl Perturbation {
                 0.0
             };
             let p = Self { translation, yaw, pivot: action.position };
-            if bounds.contains(p.apply(action.position)) {
+            let others_inside = !aug.whole_demo_in_bounds
+                || demo_keyframes.iter().all(|&k| bounds.contains(p.apply(k)));
+            if bounds.contains(p.apply(action.position)) && others_inside {
                 return p;
             }
         }
@@ -216,7 +231,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let bounds = SceneBounds::RLBENCH;
         for _ in 0..200 {
-            let p = Perturbation::draw(&Augmentation::default(), &action(), &bounds, &mut rng);
+            let p = Perturbation::draw(&Augmentation::default(), &action(), &[], &bounds, &mut rng);
             assert!(p.translation.iter().all(|t| t.abs() <= 0.125));
             let steps = p.yaw.to_degrees() / 5.0;
             assert!(
@@ -224,7 +239,40 @@ mod tests {
             );
             assert!(bounds.contains(p.apply(action().position)));
         }
-        let none = Perturbation::draw(&Augmentation::none(), &action(), &bounds, &mut rng);
+        let none = Perturbation::draw(&Augmentation::none(), &action(), &[], &bounds, &mut rng);
         assert_eq!(none, Perturbation::identity(action().position));
+    }
+
+    #[test]
+    fn a_whole_turn_can_keep_every_keyframe_of_the_demonstration_inside() {
+        let bounds = SceneBounds::RLBENCH;
+        // A keyframe 42 cm from the target, near a corner of the workspace.
+        let far = [0.5, 0.45, 0.9];
+        let whole = |inside| Augmentation {
+            yaw_degrees: 180.0,
+            whole_demo_in_bounds: inside,
+            ..Augmentation::default()
+        };
+        let outside = |aug: &Augmentation, seed| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            (0..200)
+                .filter(|_| {
+                    let p = Perturbation::draw(
+                        aug,
+                        &action(),
+                        &[action().position, far],
+                        &bounds,
+                        &mut rng,
+                    );
+                    assert!(bounds.contains(p.apply(action().position)));
+                    !bounds.contains(p.apply(far))
+                })
+                .count()
+        };
+        assert!(
+            outside(&whole(false), 2) > 20,
+            "the target-only check leaves the far keyframe out"
+        );
+        assert_eq!(outside(&whole(true), 2), 0);
     }
 }

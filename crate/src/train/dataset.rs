@@ -44,6 +44,8 @@ pub struct Example {
 pub struct TrainingSet {
     episodes: Vec<Episode>,
     samples: Vec<(usize, TrainingSample)>,
+    /// Per episode, the positions of its samples' keyframes.
+    keyframe_positions: Vec<Vec<[f64; 3]>>,
     /// The workspace.
     pub bounds: SceneBounds,
 }
@@ -59,8 +61,14 @@ impl TrainingSet {
                 let keyframes = discover_keyframes(episode);
                 training_samples(episode, &keyframes, every).into_iter().map(move |s| (e, s))
             })
-            .collect();
-        Self { episodes, samples, bounds }
+            .collect::<Vec<_>>();
+        let mut keyframe_positions = vec![Vec::new(); episodes.len()];
+        for (e, sample) in &samples {
+            if !keyframe_positions[*e].contains(&sample.action.position) {
+                keyframe_positions[*e].push(sample.action.position);
+            }
+        }
+        Self { episodes, samples, keyframe_positions, bounds }
     }
 
     /// Number of samples.
@@ -93,7 +101,13 @@ impl TrainingSet {
     ) -> Result<Example, DataError> {
         let (e, sample) = &self.samples[i];
         let obs = &self.episodes[*e].frames[sample.frame];
-        let perturbation = Perturbation::draw(augmentation, &sample.action, &self.bounds, rng);
+        let perturbation = Perturbation::draw(
+            augmentation,
+            &sample.action,
+            &self.keyframe_positions[*e],
+            &self.bounds,
+            rng,
+        );
         let action = perturbation.apply_action(&sample.action, augmentation.label_yaw);
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
         let drop_colour =

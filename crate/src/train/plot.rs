@@ -1,5 +1,5 @@
 //! Line charts as SVG (loss curves, sample-efficiency curves): text a browser and GitHub draw, with
-//! axes, ticks, a legend and an optional logarithmic y axis.
+//! axes, ticks, a legend and a logarithmic or a percentage y axis.
 
 use std::fmt::Write;
 
@@ -52,14 +52,24 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
+/// A chart's y axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum YAxis {
+    /// Logarithmic, spanning the data's decades (losses).
+    Log,
+    /// Linear from 0 to 100 whatever the data (success rates).
+    Percent,
+}
+
 /// An SVG line chart of `series`.
 pub fn line_chart(
     title: &str,
     x_label: &str,
     y_label: &str,
     series: &[Series],
-    log_y: bool,
+    y_axis: YAxis,
 ) -> String {
+    let log_y = y_axis == YAxis::Log;
     let y_of = |y: f64| if log_y { y.max(1e-12).log10() } else { y };
     let all: Vec<(f64, f64)> =
         series.iter().flat_map(|s| s.points.iter().map(|&(x, y)| (x, y_of(y)))).collect();
@@ -73,10 +83,9 @@ pub fn line_chart(
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
-    if log_y {
-        (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0));
-    } else if y1 <= y0 {
-        y1 = y0 + 1.0;
+    match y_axis {
+        YAxis::Log => (y0, y1) = (y0.floor(), y1.ceil().max(y0.floor() + 1.0)),
+        YAxis::Percent => (y0, y1) = (0.0, 100.0),
     }
     let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
     let sx = |x: f64| LEFT + (x - x0) / (x1 - x0) * pw;
@@ -196,7 +205,7 @@ mod tests {
     fn charts_have_their_series_and_ticks() {
         let s =
             Series { name: "total".into(), points: vec![(0.0, 10.0), (50.0, 1.0), (100.0, 0.1)] };
-        let svg = line_chart("loss", "step", "loss", &[s], true);
+        let svg = line_chart("loss", "step", "loss", std::slice::from_ref(&s), YAxis::Log);
         assert!(svg.starts_with("<svg") && svg.contains("polyline") && svg.contains(">total<"));
         assert!(svg.contains(">0.1<") && svg.contains(">10<"), "{svg}");
         assert_eq!(ticks(0.0, 100.0), vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]);
@@ -204,5 +213,7 @@ mod tests {
             smooth(&[(0.0, 1.0), (1.0, 3.0), (2.0, 5.0)], 2),
             vec![(0.0, 1.0), (1.0, 2.0), (2.0, 4.0)]
         );
+        let percent = line_chart("success", "demonstrations", "%", &[s], YAxis::Percent);
+        assert!(percent.contains(">100<") && percent.contains(">0<"), "{percent}");
     }
 }

@@ -9,7 +9,7 @@ use crate::options::BackendArg;
 use crate::train::{Ablation, shipped, shipped_argv, value_name};
 use anyhow::Context;
 use serde::Serialize;
-use sgrv2::train::plot::{Series, line_chart};
+use sgrv2::train::plot::{Series, YAxis, line_chart};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -69,12 +69,16 @@ pub struct AblationArgs {
 /// Arguments of `sgrv2 study demos`.
 #[derive(clap::Args)]
 pub struct DemoArgs {
-    /// The suite task.
-    #[arg(long, default_value = "pick_and_lift")]
-    task: String,
+    /// Suite tasks, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "pick_and_lift,stack_blocks")]
+    tasks: Vec<String>,
     /// Numbers of demonstrations, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "5,10,20")]
     demos: Vec<u64>,
+    /// Train every run for its task's shipped steps. Without it a run of n demonstrations trains
+    /// n / 5 times as many, as many passes over each demonstration as the shipped run's.
+    #[arg(long)]
+    fixed_steps: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -295,61 +299,102 @@ fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
 
 fn demos(args: &DemoArgs) -> anyhow::Result<()> {
     let c = &args.common;
-    let run_of = |n: u64| {
-        if n == 5 {
-            c.runs.join(&args.task)
-        } else {
-            c.runs.join("demos").join(n.to_string()).join(&args.task)
-        }
+    let folder = if args.fixed_steps { "demos-fixed-steps" } else { "demos" };
+    let run_of = |n: u64, task: &str| {
+        if n == 5 { c.runs.join(task) } else { c.runs.join(folder).join(n.to_string()).join(task) }
     };
-    let jobs = args
-        .demos
+    let train_of = |n: u64, task: &str| {
+        let mut train = shipped(task, run_of(n, task), false, BackendArg::default());
+        if !args.fixed_steps {
+            let steps = train.steps.map(|s| s * n as usize / train.demos as usize);
+            train.checkpoint_every = train
+                .checkpoint_every
+                .zip(train.steps)
+                .zip(steps)
+                .map(|((every, shipped), steps)| (every * steps / shipped).max(1));
+            train.steps = steps;
+        }
+        train.demos = n;
+        train
+    };
+    let cells_of: Vec<(u64, &String)> =
+        args.tasks.iter().flat_map(|t| args.demos.iter().map(move |&n| (n, t))).collect();
+    let jobs = cells_of
         .iter()
-        .map(|&n| {
-            let run = run_of(n);
-            let mut train = shipped(&args.task, run.clone(), false, BackendArg::default());
-            train.demos = n;
-            Job { run, argv: train.argv() }
-        })
+        .map(|&(n, task)| Job { run: run_of(n, task), argv: train_of(n, task).argv() })
         .collect();
     train_missing(jobs, c.jobs)?;
     let runs: Vec<(PathBuf, String)> =
-        args.demos.iter().map(|&n| (run_of(n), args.task.clone())).collect();
+        cells_of.iter().map(|&(n, t)| (run_of(n, t), t.clone())).collect();
     let results = evaluate_runs(&runs, c)?;
+    let of_task = |k: usize| &results[k * args.demos.len()..(k + 1) * args.demos.len()];
     let mut md = String::new();
-    writeln!(md, "| demonstrations | {} success (%) |\n|---|---|", args.task)?;
-    let mut cells = Vec::new();
-    for (&n, (m, s)) in args.demos.iter().zip(&results) {
-        writeln!(md, "| {n} | {:.0} +- {:.0} |", 100.0 * m, 100.0 * s)?;
-        cells.push(Cell {
-            task: args.task.clone(),
+    writeln!(md, "| demonstrations | {} |", args.tasks.join(" success (%) | ") + " success (%)")?;
+    writeln!(md, "|---|{}", "---|".repeat(args.tasks.len()))?;
+    for (i, n) in args.demos.iter().enumerate() {
+        let shown: Vec<String> = (0..args.tasks.len())
+            .map(|k| format!("{:.0} +- {:.0}", 100.0 * of_task(k)[i].0, 100.0 * of_task(k)[i].1))
+            .collect();
+        writeln!(md, "| {n} | {} |", shown.join(" | "))?;
+    }
+    let steps: Vec<String> = args
+        .tasks
+        .iter()
+        .map(|t| {
+            let per: Vec<String> = args
+                .demos
+                .iter()
+                .map(|&n| train_of(n, t).steps.map_or("?".into(), |s| s.to_string()))
+                .collect();
+            format!("{t} {}", per.join(" / "))
+        })
+        .collect();
+    writeln!(
+        md,
+        "\nClosed-loop success (%), mean +- standard deviation over the last {} checkpoints, {} fresh \
+         seeds each; every run with its task's shipped command, `--demos` (seeds 0..n-1) and {} \
+         changed; steps per row: {}.",
+        c.last,
+        c.episodes,
+        if args.fixed_steps { "nothing else" } else { "the steps in proportion" },
+        steps.join("; ")
+    )?;
+    let cells: Vec<Cell> = cells_of
+        .iter()
+        .zip(&results)
+        .map(|(&(n, task), (m, s))| Cell {
+            task: task.clone(),
             variant: format!("{n} demonstrations"),
-            run: run_of(n).display().to_string(),
+            run: run_of(n, task).display().to_string(),
             success_rate: *m,
             success_spread: *s,
-        });
-    }
-    let points: Vec<(f64, f64)> =
-        args.demos.iter().zip(&results).map(|(&n, r)| (n as f64, 100.0 * r.0)).collect();
-    let band = |sign: f64| Series {
-        name: if sign > 0.0 { "+1 std".into() } else { "-1 std".into() },
-        points: args
-            .demos
-            .iter()
-            .zip(&results)
-            .map(|(&n, r)| (n as f64, 100.0 * (r.0 + sign * r.1)))
-            .collect(),
-    };
-    let series = [Series { name: "closed-loop success".into(), points }, band(1.0), band(-1.0)];
+        })
+        .collect();
+    let series: Vec<Series> = args
+        .tasks
+        .iter()
+        .enumerate()
+        .map(|(k, task)| Series {
+            name: task.clone(),
+            points: args
+                .demos
+                .iter()
+                .zip(of_task(k))
+                .map(|(&n, r)| (n as f64, 100.0 * r.0))
+                .collect(),
+        })
+        .collect();
     let title = format!(
-        "{}: success against demonstrations (tiny, {} steps)",
-        args.task,
-        crate::train::shipped_steps(&args.task)
+        "success against demonstrations (tiny, {} steps)",
+        if args.fixed_steps { "the shipped" } else { "n / 5 x the shipped" }
     );
     write_outputs(c, &md, &cells)?;
     let svg = c.out.with_extension("svg");
-    std::fs::write(&svg, line_chart(&title, "demonstrations", "success (%)", &series, false))
-        .with_context(|| format!("{}", svg.display()))?;
+    std::fs::write(
+        &svg,
+        line_chart(&title, "demonstrations", "success (%)", &series, YAxis::Percent),
+    )
+    .with_context(|| format!("{}", svg.display()))?;
     Ok(())
 }
 

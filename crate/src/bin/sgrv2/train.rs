@@ -10,7 +10,7 @@ use sgrv2::model::point_features::NormalEncoding;
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::PolicyConfig;
 use sgrv2::sim::{Detour, ExpertYaw, demonstrate, demonstrate_with_detours, task_by_name};
-use sgrv2::train::plot::{Series, line_chart, smooth};
+use sgrv2::train::plot::{Series, YAxis, line_chart, smooth};
 use sgrv2::train::{Augmentation, StepLog, TrainConfig, TrainingSet, train_on};
 use std::path::{Path, PathBuf};
 
@@ -75,7 +75,7 @@ pub struct Args {
     pub ablation: Ablation,
     /// Optimizer steps (authors: 20,000).
     #[arg(long)]
-    steps: Option<usize>,
+    pub(crate) steps: Option<usize>,
     /// Batch size (authors: 16).
     #[arg(long)]
     batch: Option<usize>,
@@ -87,7 +87,7 @@ pub struct Args {
     warmup: Option<usize>,
     /// Steps between checkpoints (authors: 800).
     #[arg(long)]
-    checkpoint_every: Option<usize>,
+    pub(crate) checkpoint_every: Option<usize>,
     /// Points the network sees (default: the preset's).
     #[arg(long)]
     points: Option<usize>,
@@ -141,6 +141,10 @@ pub struct Args {
     /// perturbation and turns nothing).
     #[arg(long)]
     perturb_yaw: Option<f64>,
+    /// Re-draw the SE(3) perturbation until every keyframe of the sample's demonstration stays in
+    /// the bounds, not only its target (authors: the target only; for large `--perturb-yaw`).
+    #[arg(long)]
+    whole_demo_in_bounds: bool,
     /// Largest translation of the SE(3) perturbation per axis in metres (authors: 0.125).
     #[arg(long)]
     perturb_translation: Option<f64>,
@@ -214,6 +218,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         yaw_frame: frames.yaw,
         offset_frame: frames.offset,
         perturb_yaw: None,
+        whole_demo_in_bounds: false,
         perturb_translation: None,
         colour_drop: None,
         dense_temperature: None,
@@ -405,6 +410,7 @@ impl Args {
             ("keep-table", self.keep_table),
             ("detours", self.detours),
             ("offset-frame", self.offset_frame),
+            ("whole-demo-in-bounds", self.whole_demo_in_bounds),
             ("resume", self.resume),
         ] {
             if set {
@@ -482,6 +488,7 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if let Some(yaw) = args.perturb_yaw {
         config.augmentation.yaw_degrees = yaw;
     }
+    config.augmentation.whole_demo_in_bounds = args.whole_demo_in_bounds;
     if let Some(metres) = args.perturb_translation {
         config.augmentation.translation = metres;
     }
@@ -510,11 +517,13 @@ fn dense_train_config(
 ) -> anyhow::Result<TrainConfig> {
     if args.semantic.is_some()
         || args.perturb_yaw.is_some()
+        || args.whole_demo_in_bounds
         || args.perturb_translation.is_some()
         || args.colour_drop.is_some()
     {
         anyhow::bail!(
-            "--control dense: --semantic, --perturb-yaw, --perturb-translation and --colour-drop \
+            "--control dense: --semantic, --perturb-yaw, --whole-demo-in-bounds, \
+             --perturb-translation and --colour-drop \
              are keyframe options (dense control trains without augmentation or the semantic branch)"
         );
     }
@@ -602,7 +611,7 @@ pub fn loss_curve(log: &[StepLog], title: &str) -> String {
     ];
     let shown: Vec<Series> =
         series.into_iter().filter(|s| s.points.iter().any(|p| p.1 > 0.0)).collect();
-    line_chart(title, "step", "loss (moving average)", &shown, true)
+    line_chart(title, "step", "loss (moving average)", &shown, YAxis::Log)
 }
 
 /// Runs `sgrv2 train`.
@@ -697,6 +706,7 @@ mod tests {
         args.ablation = Ablation::NoDecoder;
         args.demos = 10;
         args.perturb_yaw = Some(22.5);
+        args.whole_demo_in_bounds = true;
         let argv = args.argv();
         let parsed = Train::try_parse_from(
             ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
@@ -705,6 +715,7 @@ mod tests {
         .args;
         assert_eq!(parsed.argv(), argv);
         assert_eq!(parsed.demos, 10);
+        assert!(parsed.whole_demo_in_bounds);
         assert_eq!(parsed.ablation, Ablation::NoDecoder);
         assert_eq!(parsed.steps, Some(shipped_steps("pick_and_lift")));
         assert_eq!(parsed.checkpoint_every, Some(shipped_steps("pick_and_lift") / 25));

@@ -5,7 +5,7 @@
 use super::train::{Args, demonstrations};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use sgrv2::train::plot::{Series, line_chart, smooth};
+use sgrv2::train::plot::{Series, YAxis, line_chart, smooth};
 use sgrv2::train::{DenseStepLog, DenseTrainingSet, TrainConfig, train_dense};
 
 /// The loss curves of a dense log as an SVG chart.
@@ -23,7 +23,7 @@ fn loss_curve(log: &[DenseStepLog], title: &str) -> String {
         term("open", |l| l.open),
         term("smoothness", |l| l.smoothness),
     ];
-    line_chart(title, "step", "loss (moving average)", &series, true)
+    line_chart(title, "step", "loss (moving average)", &series, YAxis::Log)
 }
 
 /// Runs `sgrv2 train --control dense` with `config` (from [`super::train::train_config`]).
