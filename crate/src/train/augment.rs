@@ -2,9 +2,8 @@
 //! keyframe — a translation of up to +-0.125 m per axis and a yaw of up to +-45 degrees in 5-degree
 //! steps about the keyframe position — applied to the points and the target together (re-drawn when
 //! the moved target, or optionally any keyframe of its demonstration, would leave the bounds), and
-//! colour drop (all colours of a sample zeroed with
-//! probability 0.4). The rotation label answers the yaw as the task's expert would ([`ExpertYaw`]):
-//! the authors turn it with the scene.
+//! colour drop (all colours of a sample zeroed with probability 0.4). The rotation label answers the
+//! yaw as the task's expert would ([`ExpertYaw`]): the authors turn it with the scene.
 
 use crate::data::KeyframeAction;
 use crate::geometry::{Point, Quaternion, SceneBounds, pose::axis_rotation};

@@ -306,13 +306,9 @@ fn demos(args: &DemoArgs) -> anyhow::Result<()> {
     let train_of = |n: u64, task: &str| {
         let mut train = shipped(task, run_of(n, task), false, BackendArg::default());
         if !args.fixed_steps {
-            let steps = train.steps.map(|s| s * n as usize / train.demos as usize);
-            train.checkpoint_every = train
-                .checkpoint_every
-                .zip(train.steps)
-                .zip(steps)
-                .map(|((every, shipped), steps)| (every * steps / shipped).max(1));
-            train.steps = steps;
+            let scale = |v: usize| (v * n as usize / train.demos as usize).max(1);
+            train.steps = train.steps.map(scale);
+            train.checkpoint_every = train.checkpoint_every.map(scale);
         }
         train.demos = n;
         train
