@@ -41,7 +41,8 @@ fn every_task_has_a_model_whose_card_reproduces() {
         let seeds: Vec<u64> =
             episodes.iter().take(RECHECKED).map(|e| e["seed"].as_u64().unwrap()).collect();
         assert!(seeds.iter().all(|&s| s >= 100_000), "{name}: seeds overlap training seeds");
-        let report = closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}).unwrap();
+        let report =
+            closed_loop(&policy, task, &seeds, Palette::Training, |_, _| {}, |_, _| {}).unwrap();
         assert_outcomes_match(name, &report.episodes, episodes);
     }
 }

@@ -170,9 +170,15 @@ fn closed_loop_evaluation_fails_an_untrained_policy() {
     device.seed(11);
     let policy = Policy::new(PolicyConfig::new(SgrV2Config::tiny()), &device).unwrap();
     let task = task_by_name("pick_and_lift").unwrap();
-    let report =
-        closed_loop(&policy, task, &[100_000, 100_001, 100_002], Palette::Training, |_, _| {})
-            .unwrap();
+    let report = closed_loop(
+        &policy,
+        task,
+        &[100_000, 100_001, 100_002],
+        Palette::Training,
+        |_, _| {},
+        |_, _| {},
+    )
+    .unwrap();
     assert_eq!(report.episodes.len(), 3);
     assert_eq!(report.success_rate, 0.0, "{report:?}");
     assert!(report.episodes.iter().all(|e| e.steps >= 1 && e.steps <= 25));

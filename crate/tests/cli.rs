@@ -402,7 +402,7 @@ fn train_and_eval_take_dense_control_and_refuse_keyframe_options_for_it() {
 }
 
 #[test]
-fn eval_trace_writes_every_dense_step_and_refuses_a_keyframe_policy() {
+fn eval_trace_writes_every_step_of_dense_and_keyframe_policies() {
     // In a folder that does not exist yet: the command makes it.
     let folder = std::env::temp_dir().join(format!("sgrv2-cli-trace-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
@@ -443,21 +443,34 @@ fn eval_trace_writes_every_dense_step_and_refuses_a_keyframe_policy() {
         t.iter().map(|c| c.as_f64().unwrap().powi(2)).sum::<f64>().sqrt().min(0.03)
     };
     assert!((moved(0) - action(0)).abs() < 1e-6, "{} against {}", moved(0), action(0));
-    let _ = std::fs::remove_dir_all(&folder);
-    // A keyframe policy has no dense steps to trace.
+    // A keyframe policy's steps: each sends the gripper to its keyframe, where the next starts.
     let keyframe =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target");
-    let refused = sgrv2(&[
-        "eval",
-        "--model",
-        keyframe.to_str().unwrap(),
-        "--task",
-        "reach_target",
-        "--trace",
-        trace.to_str().unwrap(),
-    ]);
-    assert!(!refused.status.success());
-    assert!(String::from_utf8_lossy(&refused.stderr).contains("--trace"));
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/push_button");
+    let eval = ["eval", "--model", keyframe.to_str().unwrap(), "--task", "push_button"];
+    let out = sgrv2(&[&eval[..], &options[..], &[trace.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let episode = &report["policies"][0]["closed_loop"]["episodes"][0];
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len() as u64, episode["steps"].as_u64().unwrap());
+    assert!(rows.len() >= 2, "push_button takes more than one keyframe: {rows:?}");
+    let vector = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|c| c.as_f64().unwrap()).collect()
+    };
+    for pair in rows.windows(2) {
+        assert!(pair[0]["blocked"].is_null(), "{}", pair[0]);
+        assert_eq!(vector(&pair[0]["action"]["euler_deg"]).len(), 3);
+        let (sent, reached) =
+            (vector(&pair[0]["action"]["position"]), vector(&pair[1]["gripper_position"]));
+        let d = (0..3).map(|i| (sent[i] - reached[i]).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 1e-3, "sent to {sent:?}, started the next step at {reached:?}");
+    }
+    assert_eq!(rows.last().unwrap()["success"], episode["success"]);
+    let _ = std::fs::remove_dir_all(&folder);
 }
 
 #[test]

@@ -98,16 +98,19 @@ impl ClosedLoopEpisode {
     }
 }
 
-/// Runs the episode of `task` at `seed` (distractors from `palette`) to its end.
+/// Runs the episode of `task` at `seed` (distractors from `palette`) to its end, calling `on_step`
+/// with the episode and each step after the step.
 pub async fn run_episode(
     policy: &Policy,
     task: &'static dyn Task,
     seed: u64,
     palette: Palette,
+    mut on_step: impl FnMut(&ClosedLoopEpisode, &ClosedLoopStep),
 ) -> Result<EpisodeOutcome, PolicyError> {
     let mut episode = ClosedLoopEpisode::new(task, seed, palette);
     loop {
-        episode.step(policy).await?;
+        let step = episode.step(policy).await?;
+        on_step(&episode, &step);
         if let Some(outcome) = episode.outcome.take() {
             return Ok(outcome);
         }
@@ -129,17 +132,19 @@ pub struct ClosedLoopReport {
 }
 
 /// Runs `policy` on `task` for every seed in `seeds` (distractors from `palette`) with synchronous
-/// reads (the CPU backend, or native wgpu), calling `progress(done, total)` after each.
+/// reads (the CPU backend, or native wgpu), calling `on_step` after every step and
+/// `progress(done, total)` after each episode.
 pub fn closed_loop(
     policy: &Policy,
     task: &'static dyn Task,
     seeds: &[u64],
     palette: Palette,
+    mut on_step: impl FnMut(&ClosedLoopEpisode, &ClosedLoopStep),
     mut progress: impl FnMut(usize, usize),
 ) -> Result<ClosedLoopReport, PolicyError> {
     let mut episodes = Vec::with_capacity(seeds.len());
     for (i, &seed) in seeds.iter().enumerate() {
-        episodes.push(read_sync(run_episode(policy, task, seed, palette))?);
+        episodes.push(read_sync(run_episode(policy, task, seed, palette, &mut on_step))?);
         progress(i + 1, seeds.len());
     }
     Ok(ClosedLoopReport::new(task, palette, episodes))

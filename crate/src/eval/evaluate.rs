@@ -2,7 +2,7 @@
 //! closed-loop success over fresh seeds (disjoint from the training seeds) and offline errors on
 //! held-out demonstrations — with the success's mean and spread over the policies.
 
-use super::closed_loop::{ClosedLoopReport, closed_loop};
+use super::closed_loop::{ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, closed_loop};
 use super::offline::{OfflineReport, offline};
 use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
 use crate::data::Episode;
@@ -11,6 +11,7 @@ use crate::policy::{PolicyError, PolicySource};
 use crate::sim::{DemoError, Palette, Task, demonstrate, task_by_name};
 use burn::prelude::Device;
 use serde::Serialize;
+use std::path::Path;
 
 /// What to evaluate on.
 #[derive(Clone, Debug, PartialEq)]
@@ -98,20 +99,29 @@ pub struct EvalProgress<'a> {
     pub episodes: usize,
 }
 
-/// Evaluates the policy folders `models` with `settings` on `device`, reporting `progress`.
+/// Evaluates the policy folders `models` with `settings` on `device`, reporting `progress` and
+/// calling `on_step` with the policy's path, the episode and each closed-loop step after the step.
 pub fn evaluate(
     models: &[PolicySource],
     settings: &EvalSettings,
     device: &Device,
     mut progress: impl FnMut(EvalProgress<'_>),
+    mut on_step: impl FnMut(&Path, &ClosedLoopEpisode, &ClosedLoopStep),
 ) -> Result<EvalReport, EvalError> {
     let (task, heldout, seeds) = evaluation_inputs(settings, models.len())?;
     let mut policies = Vec::new();
     for source in models {
         let policy = source.load(device)?;
-        let closed = closed_loop(&policy, task, &seeds, settings.palette, |done, total| {
-            progress(EvalProgress { model: source.path(), episode: done, episodes: total })
-        })?;
+        let closed = closed_loop(
+            &policy,
+            task,
+            &seeds,
+            settings.palette,
+            |episode, step| on_step(source.path(), episode, step),
+            |done, total| {
+                progress(EvalProgress { model: source.path(), episode: done, episodes: total })
+            },
+        )?;
         let offline = offline(&policy, &heldout)?;
         policies.push(PolicyReport {
             model: source.path().display().to_string(),

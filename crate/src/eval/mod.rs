@@ -5,24 +5,24 @@
 pub mod closed_loop;
 pub mod dense_closed_loop;
 pub mod dense_offline;
-pub mod dense_trace;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod evaluate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod evaluate_dense;
 pub mod offline;
+pub mod trace;
 
 pub use closed_loop::{
     ClosedLoopEpisode, ClosedLoopReport, ClosedLoopStep, EpisodeOutcome, closed_loop, run_episode,
 };
 pub use dense_closed_loop::{DenseEpisode, DenseStep, dense_closed_loop, run_dense_episode_async};
 pub use dense_offline::{DenseOfflineReport, dense_offline, dense_offline_async};
-pub use dense_trace::{TraceStep, TracedObject};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate_dense::{DenseEvalReport, DensePolicyReport, evaluate_dense};
 pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline, offline_async};
+pub use trace::{TraceStep, TracedAction, TracedObject};
 
 /// The first seed of evaluation episodes: far from the training seeds (0, 1, ...).
 pub const EVAL_SEED_OFFSET: u64 = 100_000;

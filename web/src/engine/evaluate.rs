@@ -64,7 +64,7 @@ pub async fn eval_closed_loop(
 ) -> Result<EpisodeOutcome, JsError> {
     let found = suite_task(task)?;
     let outcome = match with_state(|s| any_policy(s, model))?.1 {
-        AnyPolicy::Keyframe(policy) => run_episode(&policy, found, seed, palette).await,
+        AnyPolicy::Keyframe(policy) => run_episode(&policy, found, seed, palette, |_, _| {}).await,
         AnyPolicy::Dense(policy) => {
             run_dense_episode_async(&policy, found, seed, palette, |_, _| {}).await
         }

@@ -47,8 +47,9 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
-    /// Dense policies: also write every closed-loop step to this file, one JSON object a line (the
-    /// model, seed, step, the gripper's pose, the action, what blocked it, every object's place).
+    /// Also write every closed-loop step to this file, one JSON object a line (the model, seed,
+    /// step, the gripper's pose, the action — a keyframe or a dense delta —, what blocked it, every
+    /// object's place).
     #[arg(long)]
     trace: Option<PathBuf>,
     #[command(flatten)]
@@ -134,17 +135,69 @@ impl EpisodeBar {
     }
 }
 
+/// `--trace`: closed-loop steps written as JSON lines, the first write error kept for the end.
+struct TraceFile {
+    path: PathBuf,
+    out: BufWriter<File>,
+    written: std::io::Result<()>,
+}
+
+impl TraceFile {
+    /// The trace at `path` (its folder made), or `None` without one.
+    fn create(path: Option<&Path>) -> anyhow::Result<Option<Self>> {
+        let Some(path) = path else { return Ok(None) };
+        if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
+            std::fs::create_dir_all(folder)
+                .with_context(|| format!("{}: cannot create", folder.display()))?;
+        }
+        let file =
+            File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
+        Ok(Some(Self { path: path.into(), out: BufWriter::new(file), written: Ok(()) }))
+    }
+
+    /// Writes `step` of `model`'s closed loop as a line.
+    fn write(&mut self, model: &Path, step: &TraceStep) {
+        if self.written.is_ok() {
+            let row = TraceRow { model: model.display().to_string(), step };
+            self.written = serde_json::to_writer(&mut self.out, &row)
+                .map_err(std::io::Error::from)
+                .and_then(|()| writeln!(self.out));
+        }
+    }
+
+    /// Flushes the file; the first error of any write.
+    fn finish(mut self) -> anyhow::Result<()> {
+        let path = self.path.display().to_string();
+        self.written
+            .and_then(|()| self.out.flush())
+            .with_context(|| format!("{path}: cannot write"))
+    }
+}
+
 /// Evaluates the policies `models` with `settings` on `backend`, with a progress bar unless
-/// `quiet`.
+/// `quiet`, writing every closed-loop step to `trace` when given (JSON lines).
 pub fn evaluate_with_progress(
     models: &[PolicySource],
     settings: &EvalSettings,
     backend: &BackendArg,
     quiet: bool,
+    trace: Option<&Path>,
 ) -> anyhow::Result<EvalReport> {
     let bar = EpisodeBar::new(settings.episodes, quiet);
-    let report = evaluate(models, settings, &backend.device()?, |p| bar.show(p))?;
+    let mut file = TraceFile::create(trace)?;
+    let report = evaluate(
+        models,
+        settings,
+        &backend.device()?,
+        |p| bar.show(p),
+        |model, episode, step| {
+            if let Some(file) = file.as_mut() {
+                file.write(model, &TraceStep::keyframe(episode, step));
+            }
+        },
+    )?;
     bar.0.finish_and_clear();
+    file.map_or(Ok(()), TraceFile::finish)?;
     Ok(report)
 }
 
@@ -190,40 +243,20 @@ pub fn evaluate_dense_with_progress(
     trace: Option<&Path>,
 ) -> anyhow::Result<DenseEvalReport> {
     let bar = EpisodeBar::new(settings.episodes, quiet);
-    let mut file = match trace {
-        Some(path) => {
-            if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
-                std::fs::create_dir_all(folder)
-                    .with_context(|| format!("{}: cannot create", folder.display()))?;
-            }
-            let created =
-                File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
-            Some(BufWriter::new(created))
-        }
-        None => None,
-    };
-    let mut written: std::io::Result<()> = Ok(());
+    let mut file = TraceFile::create(trace)?;
     let report = evaluate_dense(
         dirs,
         settings,
         &backend.device()?,
         |p| bar.show(p),
         |model, episode, step| {
-            if let (Some(out), Ok(())) = (file.as_mut(), &written) {
-                let step = &TraceStep::new(episode, step);
-                let row = TraceRow { model: model.display().to_string(), step };
-                written = serde_json::to_writer(&mut *out, &row)
-                    .map_err(std::io::Error::from)
-                    .and_then(|()| writeln!(out));
+            if let Some(file) = file.as_mut() {
+                file.write(model, &TraceStep::dense(episode, step));
             }
         },
     )?;
     bar.0.finish_and_clear();
-    if let (Some(path), Some(mut out)) = (trace, file) {
-        written
-            .and_then(|()| out.flush())
-            .with_context(|| format!("{}: cannot write", path.display()))?;
-    }
+    file.map_or(Ok(()), TraceFile::finish)?;
     Ok(report)
 }
 
@@ -292,10 +325,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(dirs) = dense_folders(&models)? {
         return run_dense(&dirs, &settings, args);
     }
-    if args.trace.is_some() {
-        anyhow::bail!("--trace is for dense policies; a keyframe policy's episode is in the page");
-    }
-    let report = evaluate_with_progress(&models, &settings, &args.backend, args.json)?;
+    let report = evaluate_with_progress(
+        &models,
+        &settings,
+        &args.backend,
+        args.json,
+        args.trace.as_deref(),
+    )?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {

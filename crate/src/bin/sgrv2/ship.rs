@@ -327,11 +327,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings =
         EvalSettings { heldout: args.heldout, ..EvalSettings::new(&args.task, args.episodes) };
     let model = [PolicySource::Folder(run.join("model"))];
-    let model = evaluate_with_progress(&model, &settings, &args.backend, false)?;
+    let model = evaluate_with_progress(&model, &settings, &args.backend, false, None)?;
     let settings =
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
     let last: Vec<PolicySource> = last.into_iter().map(PolicySource::Folder).collect();
-    let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false)?;
+    let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false, None)?;
     let eval = ShippedEval { model, last_5_checkpoints };
     let out = args.models.join(&name);
     std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;

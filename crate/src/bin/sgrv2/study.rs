@@ -3,12 +3,15 @@
 //! budget; `demos` is a sample-efficiency curve (5, 10, 20 demonstrations). Runs that are missing are
 //! trained by child `sgrv2 train` processes, `--jobs` at a time (separate processes, because burn's
 //! seeded RNG is global to a process); evaluation is the paper's protocol, the mean over the last 5
-//! checkpoints. Results go to a Markdown table, a JSON file and, for `demos`, an SVG chart.
+//! checkpoints. Results go to a Markdown table, a JSON file and, for `demos`, an SVG chart. A cell
+//! already in that JSON file, measured on the same run with the same episodes and checkpoints, is
+//! kept rather than trained and evaluated again, so a study longer than one sitting can be finished
+//! in parts, on machines that do not keep the runs (`--remeasure` measures every cell anew).
 
 use crate::options::BackendArg;
 use crate::train::{Ablation, shipped, shipped_argv, value_name};
 use anyhow::Context;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sgrv2::train::plot::{Series, YAxis, line_chart};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -50,6 +53,9 @@ pub struct Common {
     /// Output prefix: writes `<out>.md`, `<out>.json` (and `<out>.svg`).
     #[arg(long)]
     out: PathBuf,
+    /// Train and evaluate every cell, even those `<out>.json` already holds.
+    #[arg(long)]
+    remeasure: bool,
 }
 
 /// Arguments of `sgrv2 study ablations`.
@@ -101,13 +107,75 @@ struct Job {
 }
 
 /// One evaluated cell.
-#[derive(Serialize)]
+#[derive(Serialize, Deserialize)]
 struct Cell {
     task: String,
     variant: String,
     run: String,
     success_rate: f64,
     success_spread: f64,
+    /// Closed-loop episodes per checkpoint (0 in files written before it was recorded).
+    #[serde(default)]
+    episodes: u64,
+    /// Checkpoints averaged (0 in files written before it was recorded).
+    #[serde(default)]
+    last: usize,
+}
+
+impl Cell {
+    /// Whether this cell is `run` evaluated on `task` with `episodes` per checkpoint over the
+    /// `last` checkpoints.
+    fn measures(&self, run: &Path, task: &str, episodes: u64, last: usize) -> bool {
+        self.run == run.display().to_string()
+            && self.task == task
+            && self.episodes == episodes
+            && self.last == last
+    }
+}
+
+/// One cell to measure: its training run and the task it is evaluated on.
+struct Planned {
+    job: Job,
+    task: String,
+}
+
+/// The cells of `<out>.json` (none when there is no such file).
+fn measured_before(common: &Common) -> anyhow::Result<Vec<Cell>> {
+    let path = common.out.with_extension("json");
+    if common.remeasure || !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let text = std::fs::read_to_string(&path).with_context(|| format!("{}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| {
+        format!("{}: not a study's cells (pass --remeasure to write it anew)", path.display())
+    })
+}
+
+/// Trains the runs of `planned` that are missing and evaluates them, except the cells `<out>.json`
+/// already holds for the same run, task, episodes and checkpoints; returns (mean, spread) per cell.
+fn measure(planned: Vec<Planned>, common: &Common) -> anyhow::Result<Vec<(f64, f64)>> {
+    let before = measured_before(common)?;
+    let kept = |p: &Planned| {
+        before.iter().find(|c| c.measures(&p.job.run, &p.task, common.episodes, common.last))
+    };
+    let out = common.out.with_extension("json");
+    let mut results = vec![(f64::NAN, f64::NAN); planned.len()];
+    let (mut todo, mut jobs) = (Vec::new(), Vec::new());
+    for (i, p) in planned.into_iter().enumerate() {
+        if let Some(c) = kept(&p) {
+            eprintln!("kept {} on {} from {}", c.run, c.task, out.display());
+            results[i] = (c.success_rate, c.success_spread);
+        } else {
+            todo.push((i, (p.job.run.clone(), p.task)));
+            jobs.push(p.job);
+        }
+    }
+    train_missing(jobs, common.jobs)?;
+    let runs: Vec<(PathBuf, String)> = todo.iter().map(|(_, run)| run.clone()).collect();
+    for ((i, _), r) in todo.iter().zip(evaluate_runs(&runs, common)?) {
+        results[*i] = r;
+    }
+    Ok(results)
 }
 
 fn finished(run: &Path) -> bool {
@@ -243,21 +311,16 @@ fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
             c.runs.join("ablations").join(value_name(variant)).join(task)
         }
     };
-    let mut jobs = Vec::new();
+    let mut planned = Vec::new();
     for (variant, _, _) in &ABLATIONS {
         for task in &args.tasks {
             let run = run_of(variant, task);
             let mut train = shipped(task, run.clone(), false, BackendArg::default());
             train.ablation = *variant;
-            jobs.push(Job { run, argv: train.argv() });
+            planned.push(Planned { job: Job { run, argv: train.argv() }, task: task.clone() });
         }
     }
-    train_missing(jobs, c.jobs)?;
-    let runs: Vec<(PathBuf, String)> = ABLATIONS
-        .iter()
-        .flat_map(|(v, _, _)| args.tasks.iter().map(move |t| (run_of(v, t), t.clone())))
-        .collect();
-    let results = evaluate_runs(&runs, c)?;
+    let results = measure(planned, c)?;
     let mut cells = Vec::new();
     let mut md = String::new();
     writeln!(
@@ -279,6 +342,8 @@ fn ablations(args: &AblationArgs) -> anyhow::Result<()> {
                 run: run_of(variant, t).display().to_string(),
                 success_rate: *m,
                 success_spread: *s,
+                episodes: c.episodes,
+                last: c.last,
             });
         }
     }
@@ -315,14 +380,14 @@ fn demos(args: &DemoArgs) -> anyhow::Result<()> {
     };
     let cells_of: Vec<(u64, &String)> =
         args.tasks.iter().flat_map(|t| args.demos.iter().map(move |&n| (n, t))).collect();
-    let jobs = cells_of
+    let planned = cells_of
         .iter()
-        .map(|&(n, task)| Job { run: run_of(n, task), argv: train_of(n, task).argv() })
+        .map(|&(n, task)| Planned {
+            job: Job { run: run_of(n, task), argv: train_of(n, task).argv() },
+            task: task.clone(),
+        })
         .collect();
-    train_missing(jobs, c.jobs)?;
-    let runs: Vec<(PathBuf, String)> =
-        cells_of.iter().map(|&(n, t)| (run_of(n, t), t.clone())).collect();
-    let results = evaluate_runs(&runs, c)?;
+    let results = measure(planned, c)?;
     let of_task = |k: usize| &results[k * args.demos.len()..(k + 1) * args.demos.len()];
     let mut md = String::new();
     writeln!(md, "| demonstrations | {} |", args.tasks.join(" success (%) | ") + " success (%)")?;
@@ -364,6 +429,8 @@ fn demos(args: &DemoArgs) -> anyhow::Result<()> {
             run: run_of(n, task).display().to_string(),
             success_rate: *m,
             success_spread: *s,
+            episodes: c.episodes,
+            last: c.last,
         })
         .collect();
     let series: Vec<Series> = args
@@ -403,5 +470,33 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
         Study::YawProbe(args) => crate::yaw_probe::yaw_probe(args),
         Study::SemanticLayers(args) => crate::semantic_layers::semantic_layers(args),
         Study::TwinScenes(args) => crate::twin_scenes::twin_scenes(args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cell_is_kept_only_for_its_run_task_and_protocol() {
+        let cell: Cell = serde_json::from_str(
+            r#"{"task": "pick_and_lift", "variant": "10 demonstrations",
+                "run": "runs/demos/10/pick_and_lift", "success_rate": 0.9,
+                "success_spread": 0.1, "episodes": 10, "last": 5}"#,
+        )
+        .unwrap();
+        let run = Path::new("runs/demos/10/pick_and_lift");
+        assert!(cell.measures(run, "pick_and_lift", 10, 5));
+        assert!(!cell.measures(run, "pick_and_lift", 20, 5));
+        assert!(!cell.measures(run, "pick_and_lift", 10, 3));
+        assert!(!cell.measures(run, "stack_blocks", 10, 5));
+        assert!(!cell.measures(Path::new("runs/demos/20/pick_and_lift"), "pick_and_lift", 10, 5));
+        // A file written before the protocol was recorded is measured anew.
+        let old: Cell = serde_json::from_str(
+            r#"{"task": "pick_and_lift", "variant": "10 demonstrations",
+                "run": "runs/demos/10/pick_and_lift", "success_rate": 0.9, "success_spread": 0.1}"#,
+        )
+        .unwrap();
+        assert!(!old.measures(run, "pick_and_lift", 10, 5));
     }
 }
