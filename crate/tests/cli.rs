@@ -407,19 +407,24 @@ fn eval_trace_writes_every_step_of_dense_and_keyframe_policies() {
     let folder = std::env::temp_dir().join(format!("sgrv2-cli-trace-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&folder);
     let trace = folder.join("steps.jsonl");
-    let model =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/reach_target_dense");
-    let eval = ["eval", "--model", model.to_str().unwrap(), "--task", "reach_target"];
-    let options = ["--episodes", "1", "--heldout", "1", "--json", "--trace"];
-    let out = sgrv2(&[&eval[..], &options[..], &[trace.to_str().unwrap()]].concat());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let episode = &report["policies"][0]["closed_loop"]["episodes"][0];
-    let rows: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    // `sgrv2 eval --trace` of one episode of `model` on `task`: the episode's report and the lines.
+    let traced = |model: &str, task: &str| {
+        let model =
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models").join(model);
+        let eval = ["eval", "--model", model.to_str().unwrap(), "--task", task];
+        let options = ["--episodes", "1", "--heldout", "1", "--json", "--trace"];
+        let out = sgrv2(&[&eval[..], &options[..], &[trace.to_str().unwrap()]].concat());
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let episode = report["policies"][0]["closed_loop"]["episodes"][0].clone();
+        let rows: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (episode, rows)
+    };
+    let (episode, rows) = traced("reach_target_dense", "reach_target");
     assert_eq!(rows.len() as u64, episode["steps"].as_u64().unwrap());
     for (k, row) in rows.iter().enumerate() {
         assert_eq!(row["step"].as_u64(), Some(k as u64 + 1));
@@ -444,18 +449,7 @@ fn eval_trace_writes_every_step_of_dense_and_keyframe_policies() {
     };
     assert!((moved(0) - action(0)).abs() < 1e-6, "{} against {}", moved(0), action(0));
     // A keyframe policy's steps: each sends the gripper to its keyframe, where the next starts.
-    let keyframe =
-        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/push_button");
-    let eval = ["eval", "--model", keyframe.to_str().unwrap(), "--task", "push_button"];
-    let out = sgrv2(&[&eval[..], &options[..], &[trace.to_str().unwrap()]].concat());
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let episode = &report["policies"][0]["closed_loop"]["episodes"][0];
-    let rows: Vec<serde_json::Value> = std::fs::read_to_string(&trace)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (episode, rows) = traced("push_button", "push_button");
     assert_eq!(rows.len() as u64, episode["steps"].as_u64().unwrap());
     assert!(rows.len() >= 2, "push_button takes more than one keyframe: {rows:?}");
     let vector = |v: &serde_json::Value| -> Vec<f64> {
