@@ -3,6 +3,7 @@
 //! error, gripper and collision accuracy — per keyframe index and over all.
 
 use crate::data::{Episode, KeyframeAction, discover_keyframes, training_samples};
+use crate::geometry::pose::axis_rotation;
 use crate::policy::{Policy, PolicyError, read_sync};
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +14,8 @@ pub struct KeyframeMetrics {
     pub count: usize,
     /// Mean distance between predicted and demonstrated positions (metres).
     pub position_error_m: f64,
-    /// Mean geodesic angle between predicted and demonstrated rotations (degrees).
+    /// Mean geodesic angle between predicted and demonstrated rotations (degrees; with the policy's
+    /// yaw label period, to the nearest of the demonstrated rotation's turns by whole periods).
     pub rotation_error_deg: f64,
     /// Fraction with the right gripper state.
     pub gripper_accuracy: f64,
@@ -35,12 +37,25 @@ pub struct KeyframeError {
 }
 
 impl KeyframeError {
-    /// Compares `predicted` with `truth`.
-    pub fn between(predicted: &KeyframeAction, truth: &KeyframeAction) -> Self {
+    /// Compares `predicted` with `truth`; with a `yaw_period` (degrees) the rotation to the nearest
+    /// of `truth`'s turns about the vertical by whole periods, which grasp a symmetric object alike.
+    pub fn between(
+        predicted: &KeyframeAction,
+        truth: &KeyframeAction,
+        yaw_period: Option<f64>,
+    ) -> Self {
         let (a, t) = (predicted, truth);
+        let turns = yaw_period.map_or(1, |p| (360.0 / p).round().max(1.0) as usize);
+        let rotation_deg = (0..turns)
+            .map(|k| {
+                let period = yaw_period.unwrap_or(0.0).to_radians();
+                let turned = axis_rotation(2, k as f64 * period).compose(&t.rotation);
+                a.rotation.angle_to(&turned).to_degrees()
+            })
+            .fold(f64::INFINITY, f64::min);
         Self {
             position_m: (0..3).map(|i| (a.position[i] - t.position[i]).powi(2)).sum::<f64>().sqrt(),
-            rotation_deg: a.rotation.angle_to(&t.rotation).to_degrees(),
+            rotation_deg,
             gripper_right: a.gripper_open == t.gripper_open,
             collision_right: a.ignore_collisions == t.ignore_collisions,
         }
@@ -105,13 +120,39 @@ pub async fn offline_async(
     policy: &Policy,
     episodes: &[Episode],
 ) -> Result<OfflineReport, PolicyError> {
+    let yaw_period = policy.config.network.yaw_label_period_degrees;
     let mut errors = Vec::new();
     for episode in episodes {
         let keyframes = discover_keyframes(episode);
         for sample in training_samples(episode, &keyframes, None) {
             let p = policy.predict_async(&episode.frames[sample.frame], sample.step).await?;
-            errors.push((sample.step, KeyframeError::between(&p.action, &sample.action)));
+            errors
+                .push((sample.step, KeyframeError::between(&p.action, &sample.action, yaw_period)));
         }
     }
     Ok(OfflineReport::from_errors(errors))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::tasks::top_down;
+
+    #[test]
+    fn a_yaw_period_measures_the_rotation_to_the_nearest_equivalent_grasp() {
+        let grasp = |yaw: f64| KeyframeAction {
+            position: [0.0; 3],
+            rotation: top_down(yaw.to_radians()),
+            gripper_open: false,
+            ignore_collisions: false,
+        };
+        let (predicted, truth) = (grasp(44.0), grasp(-44.0));
+        let plain = KeyframeError::between(&predicted, &truth, None).rotation_deg;
+        let cube = KeyframeError::between(&predicted, &truth, Some(90.0)).rotation_deg;
+        assert!((plain - 88.0).abs() < 1e-6, "{plain}");
+        assert!((cube - 2.0).abs() < 1e-6, "{cube}");
+        // A period does not hide a wrong read within it.
+        let off = KeyframeError::between(&grasp(30.0), &truth, Some(90.0)).rotation_deg;
+        assert!((off - 16.0).abs() < 1e-6, "{off}");
+    }
 }

@@ -122,9 +122,21 @@ pub struct SgrV2Config {
     /// as the authors' (an option so that configurations written before it read).
     #[config(default = "None")]
     pub point_offset_frame: Option<bool>,
+    /// The symmetry of the yaw label in degrees (90 for a cube the expert folds the grasp into
+    /// +-45 of): the loss sums the z-axis bins a period apart before its cross-entropies, and the
+    /// decoding reads the folded distribution and turns the yaw to within half a period of a gripper
+    /// pointing down at yaw 0 (`model::yaw_period`); `None` as the authors' (every bin its own class).
+    #[config(default = "None")]
+    pub yaw_label_period_degrees: Option<f64>,
 }
 
 impl SgrV2Config {
+    /// The yaw label's period in z-axis bins (`yaw_label_period_degrees`), `None` without one.
+    pub fn yaw_period_bins(&self) -> Option<usize> {
+        self.yaw_label_period_degrees
+            .map(|degrees| (degrees * self.rotation_bins as f64 / 360.0).round() as usize)
+    }
+
     /// Whether each point predicts its offset in its own frame (`point_offset_frame`).
     pub fn offset_frame(&self) -> bool {
         self.point_offset_frame == Some(true)
@@ -264,6 +276,19 @@ impl SgrV2Config {
                 );
             }
         }
+        if let Some(period) = self.yaw_label_period_degrees {
+            let bins = period * self.rotation_bins as f64 / 360.0;
+            let whole = bins.round();
+            if !(period.is_finite() && (bins - whole).abs() < 1e-9 && whole >= 1.0)
+                || self.rotation_bins % (whole as usize) != 0
+            {
+                return bad(
+                    "yaw_label_period_degrees",
+                    period.to_string(),
+                    "give a whole number of 5-degree bins that divides 360 (90 for a cube)",
+                );
+            }
+        }
         if self.offset_frame() && self.point_normals.is_none() {
             return bad(
                 "point_offset_frame",
@@ -367,12 +392,25 @@ mod tests {
         assert!(config.validate().unwrap_err().to_string().contains("absolute_position"));
         config.point_normals = None;
         assert!(config.validate().unwrap_err().to_string().contains("point_offset_frame"));
+        // A yaw label period is a whole number of bins that divides the turn.
+        let mut config = SgrV2Config::tiny();
+        for (period, bins) in [(90.0, Some(18)), (180.0, Some(36)), (360.0, Some(72))] {
+            config.yaw_label_period_degrees = Some(period);
+            assert!(config.validate().is_ok());
+            assert_eq!(config.yaw_period_bins(), bins);
+        }
+        for bad in [7.0, 35.0, 0.0, -90.0, f64::NAN] {
+            config.yaw_label_period_degrees = Some(bad);
+            let error = config.validate().unwrap_err().to_string();
+            assert!(error.contains("yaw_label_period_degrees"), "{bad}: {error}");
+        }
         // A configuration written before the options reads as the authors' network.
         let mut json: serde_json::Value = serde_json::to_value(SgrV2Config::tiny()).unwrap();
         let fields = json.as_object_mut().unwrap();
         fields.remove("point_normals");
         fields.remove("point_yaw_frame_degrees");
         fields.remove("point_offset_frame");
+        fields.remove("yaw_label_period_degrees");
         let old: SgrV2Config = serde_json::from_value(json).unwrap();
         assert_eq!(old, SgrV2Config::tiny());
     }

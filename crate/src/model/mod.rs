@@ -34,6 +34,7 @@ pub mod torch_pickle;
 pub mod trace;
 pub mod weights;
 pub mod yaw_frames;
+pub mod yaw_period;
 
 pub use config::{AblationConfig, PointNextConfig, SgrV2Config};
 pub use dense_heads::DenseOutput;

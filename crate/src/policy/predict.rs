@@ -12,6 +12,7 @@ use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
 use crate::model::semantic::PixelTaps;
 use crate::model::weights::LoadReport;
+use crate::model::yaw_period::decode_bin;
 use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource, SgrV2, SgrV2Output};
 use burn::prelude::*;
 use web_time::Instant;
@@ -254,8 +255,11 @@ impl Policy {
         let argmax = |v: &[f32]| {
             v.iter().enumerate().fold(0, |best, (i, &p)| if p > v[best] { i } else { best })
         };
+        // A period of all the bins is the plain argmax.
+        let yaw_period = self.config.network.yaw_period_bins().unwrap_or(bins);
         let rotation_bins = RotationBins(std::array::from_fn(|a| {
-            argmax(&raw.rotation_probs[a * bins..(a + 1) * bins]) as u8
+            let period = if a == 2 { yaw_period } else { bins };
+            decode_bin(&raw.rotation_probs[a * bins..(a + 1) * bins], period) as u8
         }));
         let translation = [raw.translation[0], raw.translation[1], raw.translation[2]];
         let action = KeyframeAction {

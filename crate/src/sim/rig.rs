@@ -95,4 +95,29 @@ mod tests {
         assert!((wrist.camera.intrinsics.fx + 110.8512).abs() < 1e-3);
         assert_eq!(front.camera.intrinsics.cx, 64.0);
     }
+
+    /// The mirror-symmetry `train::augment`'s mirror rests on: each fixed camera mirrored across
+    /// `y = 0` is a camera of the rig (front itself, each shoulder the other) with its image's x
+    /// reversed (which a point cloud does not see).
+    #[test]
+    fn the_fixed_cameras_are_mirror_symmetric_about_y_0() {
+        let mirrored = |e: &[[f64; 4]; 4]| {
+            let mut m = *e;
+            m[1] = e[1].map(|v| -v); // y of the position and of every axis
+            for row in &mut m[..3] {
+                row[0] = -row[0]; // the image's x reversed
+            }
+            m
+        };
+        for (camera, partner) in [(FRONT, FRONT), (LEFT_SHOULDER, RIGHT_SHOULDER)] {
+            let m = mirrored(&camera);
+            let gap = (0..3)
+                .flat_map(|i| (0..4).map(move |j| (i, j)))
+                .map(|(i, j)| (m[i][j] - partner[i][j]).abs())
+                .fold(0.0, f64::max);
+            assert!(gap < 1e-4, "{gap}");
+        }
+        // The wrist camera sits 2 mm off its gripper's closing plane.
+        assert!(WRIST_IN_GRIPPER[1][3].abs() <= 0.002);
+    }
 }

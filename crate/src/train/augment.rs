@@ -3,7 +3,8 @@
 //! steps about the keyframe position — applied to the points and the target together (re-drawn when
 //! the moved target, or optionally any keyframe of its demonstration, would leave the bounds), and
 //! colour drop (all colours of a sample zeroed with probability 0.4). The rotation label answers the
-//! yaw as the task's expert would ([`ExpertYaw`]): the authors turn it with the scene.
+//! yaw as the task's expert would ([`ExpertYaw`]): the authors turn it with the scene. Optionally
+//! (not the authors') a sample is first mirrored across the rig's plane of symmetry `y = 0`.
 
 use crate::data::KeyframeAction;
 use crate::geometry::{Point, Quaternion, SceneBounds, pose::axis_rotation};
@@ -38,6 +39,17 @@ pub struct Augmentation {
     // the square it is pushed to is cropped away while the label still points at it.
     #[serde(default)]
     pub whole_demo_in_bounds: bool,
+    /// Probability that a sample is mirrored across the plane `y = 0` before the perturbation
+    /// (older configurations and the authors: 0).
+    // NOTE: not the authors'. The rig is mirror-symmetric about `y = 0` (the front camera on it, the
+    // shoulders at y = +-0.2 reflections of each other, the wrist camera 2 mm off its gripper's
+    // plane), so a mirrored cloud is what the cameras would see of the mirrored scene, its visible
+    // faces included, which a yaw perturbation's turned cloud is not. open_drawer's five
+    // demonstrations stand at cabinet yaws 10, 5, 15, -10 and 20 degrees and the shipped model
+    // failed 22 of 28 fresh scenes turned below -2 degrees against 3 of 22 above
+    // (docs/studies/rotation.md, section 24). Only for tasks whose expert is mirror-symmetric.
+    #[serde(default)]
+    pub mirror: f64,
 }
 
 impl Default for Augmentation {
@@ -49,6 +61,7 @@ impl Default for Augmentation {
             colour_drop: 0.4,
             label_yaw: ExpertYaw::Turns,
             whole_demo_in_bounds: false,
+            mirror: 0.0,
         }
     }
 }
@@ -63,19 +76,43 @@ impl Augmentation {
             colour_drop: 0.0,
             label_yaw: ExpertYaw::Turns,
             whole_demo_in_bounds: false,
+            mirror: 0.0,
         }
     }
 }
 
-/// One drawn perturbation: `p -> R (p - pivot) + pivot + t`.
+/// One drawn perturbation: `p -> R (S p - pivot) + pivot + t`, `S` the mirror across `y = 0` or
+/// the identity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Perturbation {
     /// Translation (metres).
     pub translation: [f64; 3],
     /// Yaw about the vertical through `pivot` (radians).
     pub yaw: f64,
-    /// The keyframe position it turns about.
+    /// The (mirrored) keyframe position it turns about.
     pub pivot: [f64; 3],
+    /// Whether the sample is mirrored across `y = 0` first.
+    pub mirror: bool,
+}
+
+/// A point mirrored across the plane `y = 0`.
+fn mirrored(p: [f64; 3]) -> [f64; 3] {
+    [p[0], -p[1], p[2]]
+}
+
+/// A gripper's rotation mirrored across `y = 0`: `S R S`, its axes mirrored and its closing axis
+/// (local y) turned back, so that it stays a rotation (the two-finger gripper is the same under
+/// that flip). A gripper pointing down at yaw `a` becomes one at yaw `-a`.
+fn mirrored_rotation(r: &Quaternion) -> Quaternion {
+    let mut m = r.to_matrix();
+    for (i, row) in m.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            if (i == 1) != (j == 1) {
+                *v = -*v;
+            }
+        }
+    }
+    Quaternion::from_matrix(&m)
 }
 
 /// Tries before giving up on keeping the target inside the bounds (then: no perturbation).
@@ -84,7 +121,7 @@ const TRIES: usize = 10;
 impl Perturbation {
     /// The identity.
     pub fn identity(pivot: [f64; 3]) -> Self {
-        Self { translation: [0.0; 3], yaw: 0.0, pivot }
+        Self { translation: [0.0; 3], yaw: 0.0, pivot, mirror: false }
     }
 
     /// Draws a perturbation about `action`'s position that keeps it inside `bounds`, and with
@@ -97,6 +134,9 @@ impl Perturbation {
         rng: &mut ChaCha8Rng,
     ) -> Self {
         let steps = (aug.yaw_degrees / aug.yaw_step_degrees).floor() as i64;
+        // Drawn only when asked, so that runs without it draw what they drew before.
+        let mirror = aug.mirror > 0.0 && rng.random_bool(aug.mirror.min(1.0));
+        let pivot = if mirror { mirrored(action.position) } else { action.position };
         for _ in 0..TRIES {
             let translation = std::array::from_fn(|_| {
                 if aug.translation > 0.0 {
@@ -110,7 +150,7 @@ impl Perturbation {
             } else {
                 0.0
             };
-            let p = Self { translation, yaw, pivot: action.position };
+            let p = Self { translation, yaw, pivot, mirror };
             let others_inside = !aug.whole_demo_in_bounds
                 || demo_keyframes.iter().all(|&k| bounds.contains(p.apply(k)));
             if bounds.contains(p.apply(action.position)) && others_inside {
@@ -123,6 +163,7 @@ impl Perturbation {
     /// Moves a point.
     #[inline]
     pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
+        let p = if self.mirror { mirrored(p) } else { p };
         let (s, c) = self.yaw.sin_cos();
         let d = [p[0] - self.pivot[0], p[1] - self.pivot[1], p[2] - self.pivot[2]];
         [
@@ -139,7 +180,8 @@ impl Perturbation {
 
     /// Moves the target: its position, and its rotation as `label_yaw` says (canonical form).
     pub fn apply_action(&self, a: &KeyframeAction, label_yaw: ExpertYaw) -> KeyframeAction {
-        let turned = axis_rotation(2, self.yaw).compose(&a.rotation);
+        let seen = if self.mirror { mirrored_rotation(&a.rotation) } else { a.rotation };
+        let turned = axis_rotation(2, self.yaw).compose(&seen);
         let rotation = match label_yaw {
             ExpertYaw::Turns => turned,
             ExpertYaw::Fixed => a.rotation,
@@ -178,7 +220,12 @@ mod tests {
 
     #[test]
     fn points_and_target_move_together() {
-        let p = Perturbation { translation: [0.1, -0.05, 0.02], yaw: 0.5, pivot: [0.2, 0.1, 0.9] };
+        let p = Perturbation {
+            translation: [0.1, -0.05, 0.02],
+            yaw: 0.5,
+            pivot: [0.2, 0.1, 0.9],
+            mirror: false,
+        };
         let a = action();
         let moved = p.apply_action(&a, ExpertYaw::Turns);
         let expected = [0.3, 0.05, 0.92];
@@ -201,6 +248,7 @@ mod tests {
             translation: [0.0; 3],
             yaw: yaw.to_radians(),
             pivot: [0.2, 0.1, 0.9],
+            mirror: false,
         };
         let grasp = |yaw| KeyframeAction { rotation: down(yaw), ..action() };
         let cube = ExpertYaw::TurnsModulo { period_degrees: 90.0 };
@@ -223,6 +271,39 @@ mod tests {
                 "{yaw} turned {by} under {rule:?}: {error} degrees from {expected}"
             );
         }
+    }
+
+    #[test]
+    fn a_mirrored_sample_is_the_mirrored_scene_and_its_grasp() {
+        let grasp = KeyframeAction { rotation: down(30.0), ..action() };
+        let mirror =
+            Perturbation { mirror: true, ..Perturbation::identity(mirrored(grasp.position)) };
+        let label = mirror.apply_action(&grasp, ExpertYaw::Turns);
+        assert_eq!(label.position, [0.2, -0.1, 0.9]);
+        let error = label.rotation.angle_to(&down(-30.0)).to_degrees();
+        assert!(error < 1e-6, "{error} degrees from a grasp at -30");
+        // Then turned: the turn applies to the mirrored scene, and a cube's label folds after it.
+        let turned = Perturbation { yaw: 25f64.to_radians(), ..mirror };
+        let cube = ExpertYaw::TurnsModulo { period_degrees: 90.0 };
+        let label = turned.apply_action(&KeyframeAction { rotation: down(40.0), ..action() }, cube);
+        assert!(label.rotation.angle_to(&down(-15.0)).to_degrees() < 1e-6);
+        // A point keeps its distance to the target, and a direction (a normal) mirrors.
+        let q = mirror.apply([0.3, 0.1, 0.9]);
+        assert!((q[0] - 0.3).abs() < 1e-12 && (q[1] + 0.1).abs() < 1e-12);
+        let (o, n) = (mirror.apply([0.0; 3]), mirror.apply([0.6, 0.8, 0.0]));
+        assert!((n[1] - o[1] + 0.8).abs() < 1e-12);
+        // Drawn about half the time when asked, and never otherwise.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let bounds = SceneBounds::RLBENCH;
+        let half = Augmentation { mirror: 0.5, ..Augmentation::default() };
+        let count = (0..400)
+            .filter(|_| Perturbation::draw(&half, &action(), &[], &bounds, &mut rng).mirror)
+            .count();
+        assert!((160..240).contains(&count), "{count} of 400");
+        let never = Augmentation::default();
+        assert!(
+            (0..50).all(|_| !Perturbation::draw(&never, &action(), &[], &bounds, &mut rng).mirror)
+        );
     }
 
     #[test]

@@ -2,9 +2,11 @@
 //! aggregated rotation (x, y, z), gripper and collision probabilities (`-log(max(p_gt, 1e-7))`), and
 //! with dense supervision the same terms per point, weighted by `softmax(-d_i / 0.1)` (translation) and
 //! `softmax(-d_i / 0.3)` (the rest; the temperature is a training setting), `d_i` being the distance from point i's predicted target to the
-//! truth in normalized units.
+//! truth in normalized units. With a yaw label period the z-axis terms read the folded bins
+//! (`model::yaw_period`).
 
 use crate::model::SgrV2Output;
+use crate::model::yaw_period::{fold_labels, fold_point_probs, fold_probs};
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
@@ -86,18 +88,54 @@ pub enum Dense {
     },
 }
 
-/// The loss of `out` against `targets`, with the per-point terms `dense` names.
+/// How the rotation bins are classes: `bins` per axis, and the z axis's bins a `yaw_period` apart
+/// one class (`None`: each bin its own).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RotationClasses {
+    /// Bins per axis.
+    pub bins: usize,
+    /// The z axis's period in bins.
+    pub yaw_period: Option<usize>,
+}
+
+impl RotationClasses {
+    /// Each bin its own class (the authors').
+    pub fn bins(bins: usize) -> Self {
+        Self { bins, yaw_period: None }
+    }
+
+    /// Axis `a`'s label of `targets`, folded on the z axis.
+    ///
+    /// # Shapes
+    /// `bins: [B, 3]` -> `[B]`.
+    fn label(&self, bins: &Tensor<2, Int>, a: usize) -> Tensor<1, Int> {
+        let [b, _] = bins.dims();
+        let label = bins.clone().narrow(1, a, 1).reshape([b]);
+        match self.yaw_period {
+            Some(period) if a == 2 => fold_labels(label, period),
+            _ => label,
+        }
+    }
+}
+
+/// The loss of `out` against `targets`, with the rotation `classes` and the per-point terms `dense`
+/// names.
 ///
 /// # Shapes
 /// `out` of a batch of `B` clouds of `N` points; targets as [`Targets`] -> scalars `[1]`.
-pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: Dense) -> Loss {
+pub fn loss(out: &SgrV2Output, targets: &Targets, classes: RotationClasses, dense: Dense) -> Loss {
     let [b, n, _] = out.point_targets.dims();
+    let bins = classes.bins;
     let translation =
         (out.translation.clone() - targets.translation.clone()).abs().mean() * TRANSLATION_WEIGHT;
     let rotation = (0..3)
         .map(|a| {
             let probs = out.rotation_probs.clone().narrow(1, a, 1).reshape([b, bins]);
-            aggregated_ce(probs, targets.bins.clone().narrow(1, a, 1).reshape([b]))
+            let probs = match classes.yaw_period {
+                Some(period) if a == 2 => fold_probs(probs, period),
+                _ => probs,
+            };
+            aggregated_ce(probs, classes.label(&targets.bins, a))
         })
         .reduce(|x, y| x + y)
         .unwrap_or_else(|| Tensor::zeros([1], &out.translation.device()));
@@ -115,8 +153,11 @@ pub fn loss(out: &SgrV2Output, targets: &Targets, bins: usize, dense: Dense) -> 
         let mut per_point = point_nll(probs.gripper.clone(), targets.gripper.clone())
             + point_nll(probs.collision.clone(), targets.collision.clone());
         for (a, axis_probs) in probs.rotation.iter().enumerate() {
-            let axis = targets.bins.clone().narrow(1, a, 1).reshape([b]);
-            per_point = per_point + point_nll(axis_probs.clone(), axis);
+            let axis_probs = match classes.yaw_period {
+                Some(period) if a == 2 => fold_point_probs(axis_probs.clone(), period),
+                _ => axis_probs.clone(),
+            };
+            per_point = per_point + point_nll(axis_probs, classes.label(&targets.bins, a));
         }
         (dense_t, (per_point * w_o).sum_dim(1).mean())
     } else {
@@ -178,7 +219,8 @@ mod tests {
 
     fn dense_others(far: f32, dense: Dense) -> f64 {
         let (out, targets) = two_points(far);
-        let v: f32 = loss(&out, &targets, 2, dense).dense_others.into_scalar();
+        let v: f32 =
+            loss(&out, &targets, RotationClasses::bins(2), dense).dense_others.into_scalar();
         f64::from(v)
     }
 
@@ -196,5 +238,31 @@ mod tests {
         // A sharper temperature moves the term onto the point that votes at the truth.
         assert!(expected(0.1) < expected(DENSE_TEMPERATURE_OTHERS) / 5.0);
         assert_eq!(dense_others(0.3, Dense::Off), 0.0);
+    }
+
+    #[test]
+    fn with_a_yaw_period_mass_a_period_from_the_label_costs_nothing() {
+        // 4 bins, the z label bin 1 and all the mass on bin 3, two bins (a period) away.
+        let (mut out, mut targets) = two_points(0.0);
+        let axis = |hot: usize| (0..4).map(move |k| if k == hot { 1.0 } else { 0.0 });
+        let aggregated: Vec<f32> = axis(0).chain(axis(0)).chain(axis(3)).collect();
+        out.rotation_probs = floats(aggregated, [1, 3, 4]);
+        let points = |hot: usize| floats(axis(hot).chain(axis(hot)).collect(), [1, 2, 4]);
+        out.point_probs.rotation = vec![points(0), points(0), points(3)];
+        targets.bins = ints(vec![0, 0, 1], [1, 3]);
+        let dense = Dense::On { temperature_others: DENSE_TEMPERATURE_OTHERS };
+        let terms = |yaw_period| {
+            let l = loss(&out, &targets, RotationClasses { bins: 4, yaw_period }, dense);
+            let v = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
+            (v(l.rotation), v(l.dense_others))
+        };
+        let (rotation, _) = terms(Some(2));
+        assert!(rotation.abs() < 1e-6, "{rotation}");
+        // Without the period the same prediction is wrong: -ln 1e-7 on the z axis.
+        let (rotation, dense_others) = terms(None);
+        assert!((rotation - 16.118).abs() < 1e-2, "{rotation}");
+        assert!(dense_others > 10.0, "{dense_others}");
+        // A period of 4 bins is every bin its own class again.
+        assert_eq!(terms(Some(4)), terms(None));
     }
 }

@@ -7,7 +7,7 @@
 use super::config::TrainConfig;
 use super::dataset::{Example, TrainingSet};
 use super::error::{TrainError, io};
-use super::loss::{Targets, loss};
+use super::loss::{RotationClasses, Targets, loss};
 use super::run_folder::{StepLog, checkpoint_dir, checkpoints, resume_state, save_checkpoint};
 use super::run_loop::{RunLog, prefetch, write_settings};
 use super::semantic_cache::SemanticCache;
@@ -178,7 +178,9 @@ pub fn train_on(
         None => None,
     };
     let sampling = PointSampling { seed: None, ..config.policy.sampling };
-    let bins = config.policy.network.rotation_bins;
+    let network = &config.policy.network;
+    let classes =
+        RotationClasses { bins: network.rotation_bins, yaw_period: network.yaw_period_bins() };
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
         let mut model = model;
@@ -191,7 +193,7 @@ pub fn train_on(
             let (input, targets) =
                 batch_tensors(&batch, &config.policy, semantic.as_ref(), &device)?;
             let out = model.forward(&input);
-            let l = loss(&out, &targets, bins, config.dense_loss());
+            let l = loss(&out, &targets, classes, config.dense_loss());
             let lr = config.learning_rate(step);
             let line = StepLog {
                 step,

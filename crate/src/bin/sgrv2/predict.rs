@@ -259,7 +259,11 @@ fn predict_episode(args: &Args, policy: &Policy, episode: Episode) -> anyhow::Re
     let prediction = policy.predict(obs, step)?;
     let next_keyframe = keyframes.iter().find(|&&k| k > args.frame).map(|&k| {
         let truth = keyframe_action(&episode, k);
-        let error = KeyframeError::between(&prediction.action, &truth);
+        let error = KeyframeError::between(
+            &prediction.action,
+            &truth,
+            policy.config.network.yaw_label_period_degrees,
+        );
         Comparison {
             keyframe: k,
             truth_bins: RotationBins::from_quaternion(&truth.rotation),

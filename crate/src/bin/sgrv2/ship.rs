@@ -225,6 +225,13 @@ fn card(
             encoding.name()
         )?;
     }
+    if let Some(period) = network.yaw_label_period_degrees {
+        writeln!(
+            s,
+            "| not the authors' | the yaw label's period: {period} degrees, the z bins a period apart one \
+             class in the loss and the decoding (`model::yaw_period`) |"
+        )?;
+    }
     writeln!(
         s,
         "| recipe | {} steps of batch {}, {} points, AdamW lr {} (warm-up {}, cosine), weight decay {}, \
@@ -249,10 +256,15 @@ fn card(
             )
         }
     };
+    let mirror = if a.mirror > 0.0 {
+        format!("; mirrored across y = 0 with probability {} (not the authors')", a.mirror)
+    } else {
+        String::new()
+    };
     writeln!(
         s,
         "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps; rotation label \
-         {label}; colour drop {} |",
+         {label}; colour drop {}{mirror} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
     CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;

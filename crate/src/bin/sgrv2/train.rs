@@ -137,6 +137,11 @@ pub struct Args {
     /// own frame, its normal's azimuth (`point_offset_frame`, not the authors').
     #[arg(long, requires = "normals")]
     offset_frame: bool,
+    /// The yaw label's period in degrees (90 for the cubes the experts fold into +-45): the loss
+    /// and the decoding treat z bins a period apart as one class (`yaw_label_period_degrees`, not
+    /// the authors').
+    #[arg(long)]
+    yaw_period: Option<f64>,
     /// Largest yaw of the SE(3) perturbation in degrees (authors: 45; 0 keeps the translation
     /// perturbation and turns nothing).
     #[arg(long)]
@@ -145,6 +150,10 @@ pub struct Args {
     /// the bounds, not only its target (authors: the target only; for large `--perturb-yaw`).
     #[arg(long)]
     whole_demo_in_bounds: bool,
+    /// Probability that a sample is mirrored across the rig's plane of symmetry `y = 0` before the
+    /// perturbation (`Augmentation::mirror`, not the authors'; for mirror-symmetric tasks).
+    #[arg(long)]
+    mirror: Option<f64>,
     /// Largest translation of the SE(3) perturbation per axis in metres (authors: 0.125).
     #[arg(long)]
     perturb_translation: Option<f64>,
@@ -217,8 +226,10 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         normals: (frames.yaw.is_some() || frames.offset).then_some(NormalEncoding::Harmonics),
         yaw_frame: frames.yaw,
         offset_frame: frames.offset,
+        yaw_period: shipped_yaw_period(task),
         perturb_yaw: None,
         whole_demo_in_bounds: false,
+        mirror: None,
         perturb_translation: None,
         colour_drop: None,
         dense_temperature: None,
@@ -267,6 +278,16 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
         }
         _ => ShippedFrames { yaw: expert_fold, ..ShippedFrames::default() },
     }
+}
+
+/// The yaw label's period of a shipped model (`--yaw-period`): put_item_in_drawer's cube, every 90
+/// degrees.
+// NOTE: 3,000 steps otherwise as shipped, on seeds 100000-100049: put_item_in_drawer 76 -> 82 %
+// (grasps more than 10 degrees off in yaw 7 -> 8, the other failures 5 -> 1), pick_and_lift 84 ->
+// 84 %, so pick_and_lift and stack_blocks keep the authors' one class per bin
+// (docs/studies/rotation.md, section 23).
+pub fn shipped_yaw_period(task: &str) -> Option<f64> {
+    (task == "put_item_in_drawer").then_some(90.0)
 }
 
 /// Whether a shipped keyframe model trains with the authors' demo augmentation (every 10th frame
@@ -373,6 +394,8 @@ impl Args {
             ("head-channels", self.head_channels.map(|v| v.to_string())),
             ("dense-temperature", self.dense_temperature.map(|v| v.to_string())),
             ("yaw-frame", self.yaw_frame.map(|v| v.to_string())),
+            ("yaw-period", self.yaw_period.map(|v| v.to_string())),
+            ("mirror", self.mirror.map(|v| v.to_string())),
         ];
         let semantic = [
             ("semantic", self.semantic.clone()),
@@ -440,6 +463,7 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     network.point_normals = args.normals;
     network.point_yaw_frame_degrees = args.yaw_frame;
     network.point_offset_frame = args.offset_frame.then_some(true);
+    network.yaw_label_period_degrees = args.yaw_period;
     match args.ablation {
         Ablation::NoDecoder => network.ablation.no_decoder = true,
         Ablation::AbsolutePosition => network.ablation.absolute_position = true,
@@ -489,6 +513,12 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
         config.augmentation.yaw_degrees = yaw;
     }
     config.augmentation.whole_demo_in_bounds = args.whole_demo_in_bounds;
+    if let Some(p) = args.mirror {
+        if !(0.0..=1.0).contains(&p) {
+            anyhow::bail!("--mirror {p}: give a probability in [0, 1]");
+        }
+        config.augmentation.mirror = p;
+    }
     if let Some(metres) = args.perturb_translation {
         config.augmentation.translation = metres;
     }
@@ -518,11 +548,12 @@ fn dense_train_config(
     if args.semantic.is_some()
         || args.perturb_yaw.is_some()
         || args.whole_demo_in_bounds
+        || args.mirror.is_some()
         || args.perturb_translation.is_some()
         || args.colour_drop.is_some()
     {
         anyhow::bail!(
-            "--control dense: --semantic, --perturb-yaw, --whole-demo-in-bounds, \
+            "--control dense: --semantic, --perturb-yaw, --whole-demo-in-bounds, --mirror, \
              --perturb-translation and --colour-drop \
              are keyframe options (dense control trains without augmentation or the semantic branch)"
         );
