@@ -279,9 +279,12 @@ impl SgrV2Config {
         if let Some(period) = self.yaw_label_period_degrees {
             let bins = period * self.rotation_bins as f64 / 360.0;
             let whole = bins.round();
-            if !(period.is_finite() && (bins - whole).abs() < 1e-9 && whole >= 1.0)
-                || self.rotation_bins % (whole as usize) != 0
-            {
+            // In this order, so that `whole` is a count of bins before it divides.
+            let whole_bins = period.is_finite()
+                && (bins - whole).abs() < 1e-9
+                && whole >= 1.0
+                && self.rotation_bins.is_multiple_of(whole as usize);
+            if !whole_bins {
                 return bad(
                     "yaw_label_period_degrees",
                     period.to_string(),

@@ -100,9 +100,15 @@ fn mirrored(p: [f64; 3]) -> [f64; 3] {
     [p[0], -p[1], p[2]]
 }
 
-/// A gripper's rotation mirrored across `y = 0`: `S R S`, its axes mirrored and its closing axis
-/// (local y) turned back, so that it stays a rotation (the two-finger gripper is the same under
-/// that flip). A gripper pointing down at yaw `a` becomes one at yaw `-a`.
+/// A gripper's rotation mirrored across `y = 0`, as the expert would hold it in the mirrored scene.
+/// The mirror of a two-finger gripper is the gripper again in two ways: `S R S`, its closing axis
+/// (local y) turned back (a gripper pointing down at yaw `a` at yaw `-a`), and that turned half
+/// about its approach axis (at `180 - a`). Of the two, the one nearer `R`.
+// NOTE: an expert that holds the gripper at a fixed offset from an object's yaw (open_drawer's at
+// the cabinet's yaw - 90 degrees) gives the mirrored scene's grasp the second form; the first would
+// put it half a turn from the expert's, a label 180 degrees from the unmirrored scenes' for the
+// same view (a run with it: offline rotation error 107.7 degrees). The nearer one is the expert's
+// for every expert whose yaws span less than half a turn about a multiple of 90 degrees.
 fn mirrored_rotation(r: &Quaternion) -> Quaternion {
     let mut m = r.to_matrix();
     for (i, row) in m.iter_mut().enumerate() {
@@ -112,7 +118,9 @@ fn mirrored_rotation(r: &Quaternion) -> Quaternion {
             }
         }
     }
-    Quaternion::from_matrix(&m)
+    let flipped = Quaternion::from_matrix(&m);
+    let turned = flipped.compose(&axis_rotation(2, std::f64::consts::PI));
+    if turned.angle_to(r) < flipped.angle_to(r) { turned } else { flipped }
 }
 
 /// Tries before giving up on keeping the target inside the bounds (then: no perturbation).
@@ -287,6 +295,12 @@ mod tests {
         let cube = ExpertYaw::TurnsModulo { period_degrees: 90.0 };
         let label = turned.apply_action(&KeyframeAction { rotation: down(40.0), ..action() }, cube);
         assert!(label.rotation.angle_to(&down(-15.0)).to_degrees() < 1e-6);
+        // A grasp near +-90 degrees (open_drawer's, the cabinet at 10 degrees) mirrors to the
+        // expert's grasp of the mirrored cabinet (at -10 degrees): -100, not 80.
+        let drawer = mirror
+            .apply_action(&KeyframeAction { rotation: down(-80.0), ..action() }, ExpertYaw::Turns);
+        let error = drawer.rotation.angle_to(&down(-100.0)).to_degrees();
+        assert!(error < 1e-6, "{error} degrees from a grasp at -100");
         // A point keeps its distance to the target, and a direction (a normal) mirrors.
         let q = mirror.apply([0.3, 0.1, 0.9]);
         assert!((q[0] - 0.3).abs() < 1e-12 && (q[1] + 0.1).abs() < 1e-12);

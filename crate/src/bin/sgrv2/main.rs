@@ -56,7 +56,7 @@ enum Command {
     /// Demonstrations of the task suite in RLBench's layout (`--list` for the tasks).
     Generate(generate::Args),
     /// Trains a policy with the authors' recipe.
-    Train(train::Args),
+    Train(Box<train::Args>),
     /// Evaluates a policy on a suite task: closed-loop success and offline errors.
     Eval(eval::Args),
     /// Trains (or finishes) a suite task's shipped model, evaluates it and writes `models/<task>/`.
