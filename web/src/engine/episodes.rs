@@ -108,6 +108,7 @@ pub async fn predict_keyframe(
             backend,
             model,
             truth: Some(&sample.action),
+            yaw_period: policy.config.network.yaw_label_period_degrees,
             fit: None,
             decode_ms: loaded.decode_ms,
             observation: Some(obs),

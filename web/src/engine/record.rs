@@ -21,6 +21,8 @@ pub struct Context<'a> {
     pub model: &'a str,
     /// The demonstrated keyframe.
     pub truth: Option<&'a KeyframeAction>,
+    /// The policy's yaw label period (degrees), against which the error is measured.
+    pub yaw_period: Option<f64>,
     /// A scan's fit into the bounds.
     pub fit: Option<&'a BoundsFit>,
     /// Input decode time.
@@ -63,7 +65,7 @@ pub fn prediction_record(prediction: Prediction, context: Context<'_>) -> Predic
         gripper_open_probability,
         ignore_collisions_probability,
         truth: context.truth.map(action_record),
-        error: context.truth.map(|t| KeyframeError::between(&action, t).into()),
+        error: context.truth.map(|t| KeyframeError::between(&action, t, context.yaw_period).into()),
         fit: context.fit.map(FitRecord::from),
         in_scene_frame: context.fit.map(|f| action_record(&f.undo_action(&action))),
         points: points.len(),

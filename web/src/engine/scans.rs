@@ -96,6 +96,7 @@ pub async fn predict_scan(model: &str) -> Result<PredictionRecord, JsError> {
             backend,
             model,
             truth: None,
+            yaw_period: policy.config.network.yaw_label_period_degrees,
             fit: scan.fit.as_ref(),
             decode_ms: scan.decode_ms,
             observation: scan.observation.as_ref(),

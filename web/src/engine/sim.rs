@@ -58,6 +58,7 @@ pub async fn sim_step(model: &str) -> Result<SimStepRecord, JsError> {
             backend,
             model,
             truth: None,
+            yaw_period: None,
             fit: None,
             decode_ms: 0.0,
             observation: Some(&step.observation),
