@@ -229,7 +229,7 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         yaw_period: shipped_yaw_period(task),
         perturb_yaw: None,
         whole_demo_in_bounds: false,
-        mirror: None,
+        mirror: shipped_mirror(task),
         perturb_translation: None,
         colour_drop: None,
         dense_temperature: None,
@@ -288,6 +288,15 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
 // (docs/studies/rotation.md, section 23).
 pub fn shipped_yaw_period(task: &str) -> Option<f64> {
     (task == "put_item_in_drawer").then_some(90.0)
+}
+
+/// The mirror augmentation's probability of a shipped model (`--mirror`): open_drawer's.
+// NOTE: open_drawer's five demonstrations stand at cabinet yaws 10, 5, 15, -10 and 20 degrees; with
+// half the samples mirrored across the rig's plane of symmetry the closed loop on seeds
+// 100000-100049 goes from 50 to 74 % (docs/studies/rotation.md, section 24). The other tasks
+// are not yet measured with it (turn_tap's is not mirror-symmetric).
+pub fn shipped_mirror(task: &str) -> Option<f64> {
+    (task == "open_drawer").then_some(0.5)
 }
 
 /// Whether a shipped keyframe model trains with the authors' demo augmentation (every 10th frame
