@@ -119,6 +119,9 @@ impl TrainConfig {
         if !(0.0..=1.0).contains(&a.colour_drop) {
             return bad("augmentation.colour_drop", a.colour_drop.to_string(), "must be in [0, 1]");
         }
+        if !(0.0..=1.0).contains(&a.mirror) {
+            return bad("augmentation.mirror", a.mirror.to_string(), "must be in [0, 1]");
+        }
         if !(a.translation.is_finite() && a.translation >= 0.0) {
             return bad("augmentation.translation", a.translation.to_string(), "must be >= 0");
         }

@@ -256,8 +256,10 @@ mod tests {
             let v = |t: Tensor<1>| f64::from(t.into_scalar::<f32>());
             (v(l.rotation), v(l.dense_others))
         };
-        let (rotation, _) = terms(Some(2));
+        let (rotation, dense_period) = terms(Some(2));
         assert!(rotation.abs() < 1e-6, "{rotation}");
+        // Per point too: only the gripper and collision halves of point 1 are left (ln 2).
+        assert!((dense_period - std::f64::consts::LN_2).abs() < 1e-4, "{dense_period}");
         // Without the period the same prediction is wrong: -ln 1e-7 on the z axis.
         let (rotation, dense_others) = terms(None);
         assert!((rotation - 16.118).abs() < 1e-2, "{rotation}");

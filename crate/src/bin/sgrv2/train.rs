@@ -523,9 +523,6 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     }
     config.augmentation.whole_demo_in_bounds = args.whole_demo_in_bounds;
     if let Some(p) = args.mirror {
-        if !(0.0..=1.0).contains(&p) {
-            anyhow::bail!("--mirror {p}: give a probability in [0, 1]");
-        }
         config.augmentation.mirror = p;
     }
     if let Some(metres) = args.perturb_translation {
@@ -558,12 +555,13 @@ fn dense_train_config(
         || args.perturb_yaw.is_some()
         || args.whole_demo_in_bounds
         || args.mirror.is_some()
+        || args.yaw_period.is_some()
         || args.perturb_translation.is_some()
         || args.colour_drop.is_some()
     {
         anyhow::bail!(
             "--control dense: --semantic, --perturb-yaw, --whole-demo-in-bounds, --mirror, \
-             --perturb-translation and --colour-drop \
+             --yaw-period, --perturb-translation and --colour-drop \
              are keyframe options (dense control trains without augmentation or the semantic branch)"
         );
     }
@@ -747,6 +745,8 @@ mod tests {
         args.demos = 10;
         args.perturb_yaw = Some(22.5);
         args.whole_demo_in_bounds = true;
+        args.yaw_period = Some(90.0);
+        args.mirror = Some(0.5);
         let argv = args.argv();
         let parsed = Train::try_parse_from(
             ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
@@ -756,6 +756,7 @@ mod tests {
         assert_eq!(parsed.argv(), argv);
         assert_eq!(parsed.demos, 10);
         assert!(parsed.whole_demo_in_bounds);
+        assert_eq!((parsed.yaw_period, parsed.mirror), (Some(90.0), Some(0.5)));
         assert_eq!(parsed.ablation, Ablation::NoDecoder);
         assert_eq!(parsed.steps, Some(shipped_steps("pick_and_lift")));
         assert_eq!(parsed.checkpoint_every, Some(shipped_steps("pick_and_lift") / 25));
@@ -763,6 +764,8 @@ mod tests {
         assert_eq!(parsed.semantic.as_deref(), Some("mobilenet_v2"));
         assert_eq!(parsed.semantic_layer, Some(3));
         let config = train_config(&parsed).expect("a semantic configuration");
+        assert_eq!(config.policy.network.yaw_label_period_degrees, Some(90.0));
+        assert_eq!(config.augmentation.mirror, 0.5);
         let encoder = config.policy.network.semantic_encoder;
         assert_eq!(encoder, Some(SemanticEncoder::MobileNetV2 { layer: 3 }));
         let weights = config.semantic_weights.expect("the fetched weights by default");
