@@ -45,13 +45,11 @@ impl KeyframeError {
         yaw_period: Option<f64>,
     ) -> Self {
         let (a, t) = (predicted, truth);
-        let turns = yaw_period.map_or(1, |p| (360.0 / p).round().max(1.0) as usize);
-        let rotation_deg = (0..turns)
-            .map(|k| {
-                let period = yaw_period.unwrap_or(0.0).to_radians();
-                let turned = axis_rotation(2, k as f64 * period).compose(&t.rotation);
-                a.rotation.angle_to(&turned).to_degrees()
-            })
+        // Without a period, one whole turn: the truth itself.
+        let period = yaw_period.unwrap_or(360.0);
+        let rotation_deg = (0..(360.0 / period).round().max(1.0) as usize)
+            .map(|k| axis_rotation(2, (k as f64 * period).to_radians()).compose(&t.rotation))
+            .map(|turned| a.rotation.angle_to(&turned).to_degrees())
             .fold(f64::INFINITY, f64::min);
         Self {
             position_m: (0..3).map(|i| (a.position[i] - t.position[i]).powi(2)).sum::<f64>().sqrt(),
