@@ -290,13 +290,16 @@ pub fn shipped_yaw_period(task: &str) -> Option<f64> {
     (task == "put_item_in_drawer").then_some(90.0)
 }
 
-/// The mirror augmentation's probability of a shipped model (`--mirror`): open_drawer's.
+/// The mirror augmentation's probability of a shipped model (`--mirror`): open_drawer's and
+/// pick_and_lift's.
 // NOTE: open_drawer's five demonstrations stand at cabinet yaws 10, 5, 15, -10 and 20 degrees; with
 // half the samples mirrored across the rig's plane of symmetry the closed loop on seeds
-// 100000-100049 goes from 50 to 74 % (docs/studies/rotation.md, section 24). The other tasks
-// are not yet measured with it (turn_tap's is not mirror-symmetric).
+// 100000-100049 goes from 50 to 74 % (docs/studies/rotation.md, section 24); pick_and_lift's from
+// 84 to 92 %. stack_blocks falls from 86 to 0 % with it (its descent to the red block is 11.6 cm
+// off: the model holds the approach's height and closes in the air; section 24), and turn_tap's
+// task is not mirror-symmetric.
 pub fn shipped_mirror(task: &str) -> Option<f64> {
-    (task == "open_drawer").then_some(0.5)
+    matches!(task, "open_drawer" | "pick_and_lift").then_some(0.5)
 }
 
 /// Whether a shipped keyframe model trains with the authors' demo augmentation (every 10th frame
