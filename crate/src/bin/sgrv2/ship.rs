@@ -261,10 +261,15 @@ fn card(
     } else {
         String::new()
     };
+    let whole_demo = if a.whole_demo_in_bounds {
+        " (re-drawn until every keyframe of the demonstration stays inside the bounds)"
+    } else {
+        ""
+    };
     writeln!(
         s,
-        "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps; rotation label \
-         {label}; colour drop {}{mirror} |",
+        "| augmentation | translation +-{} m, yaw +-{} degrees in {}-degree steps{whole_demo}; \
+         rotation label {label}; colour drop {}{mirror} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
     CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;

@@ -182,14 +182,15 @@ pub struct Args {
 /// the scene is learned late (docs/studies/rotation.md, sections 6, 9 and 12), so those tasks get
 /// longer; with its frames open_drawer's yaw is read by step 100 (section 19) and 6,000 do,
 /// turn_tap's at twice the points (its handle's sides are 2 cm tall) by step 250, 3,000 of them,
-/// and without demo augmentation ([`shipped_demo_augmentation`]) the cube tasks fit in 3,000.
+/// and without demo augmentation ([`shipped_demo_augmentation`]) the cube tasks fit in 3,000, as
+/// slide_block_to_color_target does with its frames and a whole turn (section 25).
 // NOTE: the authors train 20,000 steps of batch 16 (about 4 hours per task at tiny's speed here);
 // these budgets fit a session here (12,000 steps: about 1.5 hours alone, 2 side by side).
 pub fn shipped_steps(task: &str) -> usize {
     match task {
         "reach_target" | "push_button" => 1500,
-        "turn_tap" | "stack_blocks" | "put_item_in_drawer" | "pick_and_lift" => 3000,
-        _ => 6000,
+        "open_drawer" => 6000,
+        _ => 3000,
     }
 }
 
@@ -227,8 +228,8 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         yaw_frame: frames.yaw,
         offset_frame: frames.offset,
         yaw_period: shipped_yaw_period(task),
-        perturb_yaw: None,
-        whole_demo_in_bounds: false,
+        perturb_yaw: shipped_whole_turn(task).then_some(180.0),
+        whole_demo_in_bounds: shipped_whole_turn(task),
         mirror: shipped_mirror(task),
         perturb_translation: None,
         colour_drop: None,
@@ -258,7 +259,9 @@ pub struct ShippedFrames {
 /// every half turn as the gripper is, whose long sides' normals (folded into +-90 degrees) turn
 /// with the grasp's yaw, at 2,048 points (1,024 put 2.0 points on its sides, 2,048 put 7.0:
 /// `sgrv2 study yaw-cue --task turn_tap --object tap_handle --period 180`); put_item_in_drawer's
-/// 4 cm item at 2,048 points too (2.1 points on a side face at 1,024, 4.7 at 2,048).
+/// 4 cm item at 2,048 points too (2.1 points on a side face at 1,024, 4.7 at 2,048);
+/// slide_block_to_color_target's block, whose faces turn with its layout, every 90 degrees for the
+/// yaw and frames for the offsets.
 // NOTE: pick_and_lift, 3,000 steps otherwise as shipped: offline yaw error 23.2 -> 2.9 degrees and
 // closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18);
 // open_drawer, 3,000 steps: the pull's error 5.1 -> 1.7 cm and the closed loop 12 -> 26 % (the
@@ -276,8 +279,23 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
         "put_item_in_drawer" => {
             ShippedFrames { yaw: expert_fold, offset: false, points: Some(2048) }
         }
+        "slide_block_to_color_target" => {
+            ShippedFrames { yaw: Some(90.0), offset: true, points: None }
+        }
         _ => ShippedFrames { yaw: expert_fold, ..ShippedFrames::default() },
     }
+}
+
+/// Whether a shipped model's yaw perturbation is a whole turn (`--perturb-yaw 180
+/// --whole-demo-in-bounds`) rather than the authors' +-45 degrees: slide_block_to_color_target's,
+/// whose layout stands at any yaw and whose five demonstrations push at -105, 145, -45, -135 and
+/// -100 degrees.
+// NOTE: 3,000 steps, with the block's faces as its yaw frame and offset frame, on seeds
+// 100000-100049: 34 % with +-45 degrees (the rotation loss at ln 4, the frame read and not which of
+// its four sides the green square is on), 52 % with a whole turn (docs/studies/rotation.md,
+// section 25).
+pub fn shipped_whole_turn(task: &str) -> bool {
+    task == "slide_block_to_color_target"
 }
 
 /// The yaw label's period of a shipped model (`--yaw-period`): put_item_in_drawer's cube, every 90
@@ -351,6 +369,16 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
         steps: Some(steps),
         checkpoint_every: Some(steps / 25),
         keep_table: task == "reach_target",
+        // The keyframe models' frames, points and augmentation: dense control predicts a
+        // continuous turn from its own 1,200 points, without augmentation.
+        points: None,
+        normals: None,
+        yaw_frame: None,
+        offset_frame: false,
+        perturb_yaw: None,
+        whole_demo_in_bounds: false,
+        mirror: None,
+        yaw_period: None,
         ..shipped(task, out, resume, backend)
     }
 }
@@ -798,5 +826,12 @@ mod tests {
         assert!(reach.argv().contains(&"--keep-table".to_string()), "{:?}", reach.argv());
         let config = train_config(&reach).expect("a dense configuration");
         assert_eq!(config.policy.bounds, sgrv2::geometry::SceneBounds::RLBENCH);
+        // No keyframe model's frames, points or augmentation leak into a task's dense recipe.
+        for task in sgrv2::sim::all_tasks() {
+            let args = shipped_dense(task.name(), "runs/d".into(), false, BackendArg::default());
+            let config = train_config(&args).unwrap_or_else(|e| panic!("{}: {e}", task.name()));
+            let network = config.policy.network.init_dense(&burn::prelude::Device::flex());
+            network.unwrap_or_else(|e| panic!("{}: {e}", task.name()));
+        }
     }
 }

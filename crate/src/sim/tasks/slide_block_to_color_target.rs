@@ -1,14 +1,25 @@
 //! `slide_block_to_color_target`: push the block across the table onto the green one of four coloured
 //! squares. The gripper closes behind the block, lowers, and pushes (contact: collisions ignored).
+//!
+//! As in RLBench, the block and the squares are one rigid layout (RLBench's task model holds them
+//! and the push's waypoints at fixed places), and the whole layout is placed on the table turned
+//! by any yaw (RLBench's default for a task base, a whole turn).
+// NOTE: the layout's geometry is ours (RLBench's lives in its `.ttm` model, which we do not have):
+// the green square 17 cm ahead of the block, the others behind it, to its left, and ahead-left, so
+// that no turn of the layout is another turn of it. Before, the block and the squares were placed
+// independently anywhere on the table, a relation five demonstrations do not teach (the rotation
+// study, section 21: 32 % on fresh seeds, every success a push within 45 degrees of a
+// demonstration's).
 
 use super::pick_and_lift::SIDE;
 use super::{
-    ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours, spread,
+    ExpertYaw, Palette, TABLE_TOP, Task, Waypoint, base_scene, colour, cube, other_colours,
     top_down, waypoint,
 };
 use crate::geometry::{Pose, Quaternion};
 use crate::sim::scene::{Object, ObjectKind, Scene};
 use crate::sim::shapes::Shape;
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 /// Half side of a target square.
@@ -18,8 +29,24 @@ const BEHIND: f64 = 0.07;
 /// How far behind the block's centre the tip is while pushing: half the block and half a finger.
 const CONTACT: f64 = SIDE / 2.0 + 0.01;
 
+/// The squares' centres in the layout's frame (the block at the origin): the green target first.
+const LAYOUT: [[f64; 2]; 4] = [[0.17, 0.0], [-0.17, 0.0], [0.0, 0.17], [0.17, 0.17]];
+/// Where the block's and the squares' centres may stand on the table (`x`, `y` ranges).
+const REGION: [[f64; 2]; 2] = [[-0.05, 0.5], [-0.38, 0.38]];
+
 /// The task.
 pub struct SlideBlockToColorTarget;
+
+/// The layout placed: the block's centre and the squares' centres (the green target first) for a
+/// block at `block` and the layout turned by `yaw` radians.
+fn placed(block: [f64; 2], yaw: f64) -> [[f64; 2]; 4] {
+    let (s, c) = yaw.sin_cos();
+    LAYOUT.map(|[x, y]| [block[0] + c * x - s * y, block[1] + s * x + c * y])
+}
+
+fn inside(p: [f64; 2]) -> bool {
+    (REGION[0][0]..=REGION[0][1]).contains(&p[0]) && (REGION[1][0]..=REGION[1][1]).contains(&p[1])
+}
 
 fn horizontal_unit(from: [f64; 3], to: [f64; 3]) -> [f64; 2] {
     let d = [to[0] - from[0], to[1] - from[1]];
@@ -42,22 +69,33 @@ impl Task for SlideBlockToColorTarget {
 
     fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
-        let spots = spread(rng, 5, [0.0, 0.42], [-0.32, 0.32], 0.16);
+        let yaw = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        // Every turn fits somewhere: the layout reaches 24 cm from the block, the region is 55 x 76 cm.
+        let (block, squares) = loop {
+            let block = [
+                rng.random_range(REGION[0][0]..REGION[0][1]),
+                rng.random_range(REGION[1][0]..REGION[1][1]),
+            ];
+            let squares = placed(block, yaw);
+            if inside(block) && squares.iter().all(|&p| inside(p)) {
+                break (block, squares);
+            }
+        };
         let mut names = vec!["green"];
         names.extend(other_colours(rng, "green", 3).into_iter().map(|c| palette.paint(c)));
-        for (i, (spot, c)) in spots[1..].iter().zip(&names).enumerate() {
+        for (i, (spot, c)) in squares.iter().zip(&names).enumerate() {
             let name = if i == 0 { "target".to_string() } else { format!("square_{c}") };
             let pose = Pose {
                 position: [spot[0], spot[1], TABLE_TOP + 0.001],
-                rotation: Quaternion::IDENTITY,
+                rotation: Quaternion::from_euler_xyz([0.0, 0.0, yaw]),
             };
             let square = Shape::Box { half: [SQUARE, SQUARE, 0.001] };
             scene.objects.push(Object::new(&name, square, pose, colour(c), ObjectKind::Marker));
         }
         scene.objects.push(cube(
             "block",
-            spots[0],
-            0.0,
+            block,
+            yaw,
             SIDE,
             [0.55, 0.35, 0.2],
             ObjectKind::Pushable,
@@ -84,8 +122,11 @@ impl Task for SlideBlockToColorTarget {
 
     fn success(&self, scene: &Scene) -> bool {
         let block = scene.position_of("block");
-        let target = scene.position_of("target");
-        (block[0] - target[0]).abs() <= SQUARE && (block[1] - target[1]).abs() <= SQUARE
+        let target = scene.object_pose(scene.find("target").unwrap_or(0));
+        // The block's centre inside the square, in the square's own (turned) frame.
+        let (s, c) = target.rotation.to_euler_xyz()[2].sin_cos();
+        let d = [block[0] - target.position[0], block[1] - target.position[1]];
+        (c * d[0] + s * d[1]).abs() <= SQUARE && (-s * d[0] + c * d[1]).abs() <= SQUARE
     }
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
@@ -94,5 +135,69 @@ impl Task for SlideBlockToColorTarget {
 
     fn expert_yaw(&self) -> ExpertYaw {
         ExpertYaw::Turns
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_layout_is_rigid_turned_and_on_the_table() {
+        let mut yaws = Vec::new();
+        for seed in 0..200 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let scene = SlideBlockToColorTarget.scene(&mut rng, Palette::Training);
+            let block = scene.object_pose(scene.find("block").unwrap());
+            let yaw = block.rotation.to_euler_xyz()[2];
+            let squares: Vec<[f64; 2]> = ["target"]
+                .into_iter()
+                .map(String::from)
+                .chain(
+                    scene
+                        .objects
+                        .iter()
+                        .filter(|o| o.name.starts_with("square_"))
+                        .map(|o| o.name.clone()),
+                )
+                .map(|n| {
+                    let p = scene.position_of(&n);
+                    [p[0], p[1]]
+                })
+                .collect();
+            let expected = placed([block.position[0], block.position[1]], yaw);
+            assert_eq!(squares.len(), 4);
+            for (s, e) in squares.iter().zip(&expected) {
+                assert!((s[0] - e[0]).abs() < 1e-9 && (s[1] - e[1]).abs() < 1e-9, "seed {seed}");
+                assert!(inside(*s), "seed {seed}: {s:?}");
+            }
+            assert!(!SlideBlockToColorTarget.success(&scene), "seed {seed} starts solved");
+            yaws.push(yaw);
+        }
+        // Turned by any yaw: every quarter of the turn is drawn.
+        for q in 0..4 {
+            let lo = -std::f64::consts::PI + q as f64 * std::f64::consts::FRAC_PI_2;
+            assert!(yaws.iter().any(|y| (lo..lo + std::f64::consts::FRAC_PI_2).contains(y)));
+        }
+    }
+
+    #[test]
+    fn success_is_read_in_the_turned_squares_frame() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut scene = SlideBlockToColorTarget.scene(&mut rng, Palette::Training);
+        let target = scene.object_pose(scene.find("target").unwrap());
+        let block = scene.find("block").unwrap();
+        let (s, c) = target.rotation.to_euler_xyz()[2].sin_cos();
+        // 4.5 cm along the square's own axes: inside it; along its diagonal, 4.5 cm on each axis, inside
+        // too; 6 cm along one axis, outside.
+        for (along, across, solved) in
+            [(0.045, 0.0, true), (0.045, 0.045, true), (0.06, 0.0, false)]
+        {
+            let p = &mut scene.objects[block].pose.position;
+            p[0] = target.position[0] + c * along - s * across;
+            p[1] = target.position[1] + s * along + c * across;
+            assert_eq!(SlideBlockToColorTarget.success(&scene), solved, "{along} {across}");
+        }
     }
 }
