@@ -262,7 +262,8 @@ fn card(
         String::new()
     };
     let whole_demo = if a.whole_demo_in_bounds {
-        " (re-drawn until every keyframe of the demonstration stays inside the bounds)"
+        " (re-drawn until every keyframe of the demonstration stays inside the bounds; not the \
+         authors')"
     } else {
         ""
     };

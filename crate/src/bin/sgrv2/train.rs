@@ -266,8 +266,9 @@ pub struct ShippedFrames {
 // closed loop 22 -> 54 % on seeds 100000-100049 (docs/studies/rotation.md, section 18);
 // open_drawer, 3,000 steps: the pull's error 5.1 -> 1.7 cm and the closed loop 12 -> 26 % (the
 // model of 12,000 steps without frames; section 19); turn_tap at 2,048 points: the rotation loss
-// at 1.5 by step 250 (3.4 at 1,024 points, 3.1 with a whole turn's frame). The other tasks are not
-// yet measured with them.
+// at 1.5 by step 250 (3.4 at 1,024 points, 3.1 with a whole turn's frame);
+// slide_block_to_color_target, 3,000 steps: 26 -> 34 % (52 % with a whole turn of perturbation too;
+// section 25). The other tasks are not yet measured with them.
 pub fn shipped_frames(task: &str) -> ShippedFrames {
     let expert_fold = match task_by_name(task).map(|t| t.expert_yaw()) {
         Some(ExpertYaw::TurnsModulo { period_degrees }) => Some(period_degrees),
@@ -370,8 +371,9 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
         checkpoint_every: Some(steps / 25),
         keep_table: task == "reach_target",
         // The keyframe models' frames, points and augmentation: dense control predicts a
-        // continuous turn from its own 1,200 points, without augmentation.
+        // continuous turn from its own 1,200 points, from every frame pair, without augmentation.
         points: None,
+        no_demo_augmentation: false,
         normals: None,
         yaw_frame: None,
         offset_frame: false,
@@ -826,9 +828,27 @@ mod tests {
         assert!(reach.argv().contains(&"--keep-table".to_string()), "{:?}", reach.argv());
         let config = train_config(&reach).expect("a dense configuration");
         assert_eq!(config.policy.bounds, sgrv2::geometry::SceneBounds::RLBENCH);
-        // No keyframe model's frames, points or augmentation leak into a task's dense recipe.
+        // No keyframe model's frames, points or augmentation leak into a task's dense recipe: its
+        // command line has the dense recipe's flags only, and it builds.
+        let dense_flags = [
+            "--control",
+            "--task",
+            "--demos",
+            "--demo-seed",
+            "--preset",
+            "--steps",
+            "--batch",
+            "--checkpoint-every",
+            "--seed",
+            "--out",
+            "--keep-table",
+        ];
         for task in sgrv2::sim::all_tasks() {
             let args = shipped_dense(task.name(), "runs/d".into(), false, BackendArg::default());
+            for flag in args.argv().iter().filter(|a| a.starts_with("--")) {
+                let allowed = dense_flags.contains(&flag.as_str());
+                assert!(allowed, "{}: {flag} in its dense command line", task.name());
+            }
             let config = train_config(&args).unwrap_or_else(|e| panic!("{}: {e}", task.name()));
             let network = config.policy.network.init_dense(&burn::prelude::Device::flex());
             network.unwrap_or_else(|e| panic!("{}: {e}", task.name()));

@@ -1,5 +1,6 @@
-//! `slide_block_to_color_target`: push the block across the table onto the green one of four coloured
-//! squares. The gripper closes behind the block, lowers, and pushes (contact: collisions ignored).
+//! `slide_block_to_color_target`: push the block across the table onto the green one of four
+//! coloured squares. The gripper closes behind the block, lowers, and pushes (contact: collisions
+//! ignored).
 //!
 //! As in RLBench, the block and the squares are one rigid layout (RLBench's task model holds them
 //! and the push's waypoints at fixed places), and the whole layout is placed on the table turned
@@ -37,13 +38,14 @@ const REGION: [[f64; 2]; 2] = [[-0.05, 0.5], [-0.38, 0.38]];
 /// The task.
 pub struct SlideBlockToColorTarget;
 
-/// The layout placed: the block's centre and the squares' centres (the green target first) for a
-/// block at `block` and the layout turned by `yaw` radians.
+/// The squares' centres (the green target first) of the layout placed with its block at `block` and
+/// turned by `yaw` radians.
 fn placed(block: [f64; 2], yaw: f64) -> [[f64; 2]; 4] {
     let (s, c) = yaw.sin_cos();
     LAYOUT.map(|[x, y]| [block[0] + c * x - s * y, block[1] + s * x + c * y])
 }
 
+/// Whether a centre is inside [`REGION`].
 fn inside(p: [f64; 2]) -> bool {
     (REGION[0][0]..=REGION[0][1]).contains(&p[0]) && (REGION[1][0]..=REGION[1][1]).contains(&p[1])
 }
@@ -70,14 +72,15 @@ impl Task for SlideBlockToColorTarget {
     fn scene(&self, rng: &mut ChaCha8Rng, palette: Palette) -> Scene {
         let mut scene = base_scene();
         let yaw = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-        // Every turn fits somewhere: the layout reaches 24 cm from the block, the region is 55 x 76 cm.
+        // Every turn fits somewhere: the squares' centres span at most 38 cm at any turn, the
+        // region 55 x 76 cm.
         let (block, squares) = loop {
             let block = [
                 rng.random_range(REGION[0][0]..REGION[0][1]),
                 rng.random_range(REGION[1][0]..REGION[1][1]),
             ];
             let squares = placed(block, yaw);
-            if inside(block) && squares.iter().all(|&p| inside(p)) {
+            if squares.iter().all(|&p| inside(p)) {
                 break (block, squares);
             }
         };
@@ -186,17 +189,20 @@ mod tests {
     fn success_is_read_in_the_turned_squares_frame() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut scene = SlideBlockToColorTarget.scene(&mut rng, Palette::Training);
-        let target = scene.object_pose(scene.find("target").unwrap());
+        let target = scene.find("target").unwrap();
+        let yaw = 30f64.to_radians();
+        scene.objects[target].pose.rotation = Quaternion::from_euler_xyz([0.0, 0.0, yaw]);
+        let centre = scene.position_of("target");
         let block = scene.find("block").unwrap();
-        let (s, c) = target.rotation.to_euler_xyz()[2].sin_cos();
-        // 4.5 cm along the square's own axes: inside it; along its diagonal, 4.5 cm on each axis, inside
-        // too; 6 cm along one axis, outside.
+        let (s, c) = yaw.sin_cos();
+        // In the square's own axes: 4.5 cm along one, inside; 4.5 cm along both, inside too (and
+        // outside were the turn's sign wrong: 1.6 and 6.1 cm off in that frame); 6 cm, outside.
         for (along, across, solved) in
-            [(0.045, 0.0, true), (0.045, 0.045, true), (0.06, 0.0, false)]
+            [(0.045, 0.0, true), (0.045, 0.045, true), (0.06, 0.0, false), (0.0, -0.06, false)]
         {
             let p = &mut scene.objects[block].pose.position;
-            p[0] = target.position[0] + c * along - s * across;
-            p[1] = target.position[1] + s * along + c * across;
+            p[0] = centre[0] + c * along - s * across;
+            p[1] = centre[1] + s * along + c * across;
             assert_eq!(SlideBlockToColorTarget.success(&scene), solved, "{along} {across}");
         }
     }
