@@ -345,7 +345,7 @@ pub const SHIPPED_DENSE_DEMOS: u64 = 20;
 
 /// Optimizer steps of a suite task's shipped dense model (batch 8): 2,000 for reach_target, 3,000
 /// for the others (slide_block_to_color_target's direction loss was flat from 3,500 to 6,000 steps
-/// in a first run).
+/// in a first run, on the scattered layout it had before 2026-12-24).
 // NOTE: the paper trains dense control 100,000 steps; these budgets fit a session here (about 1.4
 // steps/s with two runs side by side).
 pub fn shipped_dense_steps(task: &str) -> usize {
