@@ -194,12 +194,9 @@ pub fn shipped_steps(task: &str) -> usize {
     }
 }
 
-/// The settings of the shipped models (`models/<task>/`): `tiny` on 5 demonstrations (seeds 0-4),
-/// [`shipped_steps`] of batch 8, with a checkpoint every 25th of the run, so that the last 5 span the
-/// last fifth of it as the authors' do (every 800 of 20,000); the authors' 200 warm-up steps.
-pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
-    let steps = shipped_steps(task);
-    let frames = shipped_frames(task);
+/// The arguments every shipped run starts from: `tiny` on 5 demonstrations (seeds 0-4), batch 8,
+/// seed 0, and every other option as `sgrv2 train` leaves it without its flag.
+fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     Args {
         control: ControlArg::Keyframe,
         task: Some(task.into()),
@@ -208,12 +205,12 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         demo_seed: 0,
         preset: "tiny".into(),
         ablation: Ablation::None,
-        steps: Some(steps),
+        steps: None,
         batch: Some(8),
         lr: None,
         warmup: None,
-        checkpoint_every: Some(steps / 25),
-        points: frames.points,
+        checkpoint_every: None,
+        points: None,
         width: None,
         head_channels: None,
         semantic: None,
@@ -221,16 +218,16 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         semantic_weights: None,
         seed: 0,
         no_augmentation: false,
-        no_demo_augmentation: !shipped_demo_augmentation(task),
+        no_demo_augmentation: false,
         keep_table: false,
         detours: false,
-        normals: (frames.yaw.is_some() || frames.offset).then_some(NormalEncoding::Harmonics),
-        yaw_frame: frames.yaw,
-        offset_frame: frames.offset,
-        yaw_period: shipped_yaw_period(task),
-        perturb_yaw: shipped_whole_turn(task).then_some(180.0),
-        whole_demo_in_bounds: shipped_whole_turn(task),
-        mirror: shipped_mirror(task),
+        normals: None,
+        yaw_frame: None,
+        offset_frame: false,
+        yaw_period: None,
+        perturb_yaw: None,
+        whole_demo_in_bounds: false,
+        mirror: None,
         perturb_translation: None,
         colour_drop: None,
         dense_temperature: None,
@@ -238,6 +235,29 @@ pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> A
         out,
         resume,
         backend,
+    }
+}
+
+/// The settings of the shipped models (`models/<task>/`): [`shipped_base`] with [`shipped_steps`],
+/// a checkpoint every 25th of the run, so that the last 5 span the last fifth of it as the
+/// authors' do (every 800 of 20,000), the authors' 200 warm-up steps, and each task's frames and
+/// augmentation.
+pub fn shipped(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
+    let steps = shipped_steps(task);
+    let frames = shipped_frames(task);
+    Args {
+        steps: Some(steps),
+        checkpoint_every: Some(steps / 25),
+        points: frames.points,
+        no_demo_augmentation: !shipped_demo_augmentation(task),
+        normals: (frames.yaw.is_some() || frames.offset).then_some(NormalEncoding::Harmonics),
+        yaw_frame: frames.yaw,
+        offset_frame: frames.offset,
+        yaw_period: shipped_yaw_period(task),
+        perturb_yaw: shipped_whole_turn(task).then_some(180.0),
+        whole_demo_in_bounds: shipped_whole_turn(task),
+        mirror: shipped_mirror(task),
+        ..shipped_base(task, out, resume, backend)
     }
 }
 
@@ -355,9 +375,9 @@ pub fn shipped_dense_steps(task: &str) -> usize {
     }
 }
 
-/// The settings of the shipped dense models (`models/<task>_dense/`): `tiny` on
-/// [`SHIPPED_DENSE_DEMOS`] demonstrations, [`shipped_dense_steps`] of batch 8, the paper's dense
-/// recipe otherwise, a checkpoint every 25th of the run.
+/// The settings of the shipped dense models (`models/<task>_dense/`): [`shipped_base`] (none of the
+/// keyframe models' frames or augmentation) on [`SHIPPED_DENSE_DEMOS`] demonstrations,
+/// [`shipped_dense_steps`], the paper's dense recipe otherwise, a checkpoint every 25th of the run.
 // NOTE: reach_target keeps the table. Its three spheres alone are too few pixels to fill 1,200
 // points (the sampler repeats points), and its model trained without the table reached 5 of 50
 // fresh seeds against 50 of 50 with it (offline direction error 10.5 against 3.1 degrees); on
@@ -370,18 +390,7 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
         steps: Some(steps),
         checkpoint_every: Some(steps / 25),
         keep_table: task == "reach_target",
-        // The keyframe models' frames, points and augmentation: dense control predicts a
-        // continuous turn from its own 1,200 points, from every frame pair, without augmentation.
-        points: None,
-        no_demo_augmentation: false,
-        normals: None,
-        yaw_frame: None,
-        offset_frame: false,
-        perturb_yaw: None,
-        whole_demo_in_bounds: false,
-        mirror: None,
-        yaw_period: None,
-        ..shipped(task, out, resume, backend)
+        ..shipped_base(task, out, resume, backend)
     }
 }
 

@@ -124,12 +124,10 @@ impl Task for SlideBlockToColorTarget {
     }
 
     fn success(&self, scene: &Scene) -> bool {
-        let block = scene.position_of("block");
         let target = scene.object_pose(scene.find("target").unwrap_or(0));
         // The block's centre inside the square, in the square's own (turned) frame.
-        let (s, c) = target.rotation.to_euler_xyz()[2].sin_cos();
-        let d = [block[0] - target.position[0], block[1] - target.position[1]];
-        (c * d[0] + s * d[1]).abs() <= SQUARE && (-s * d[0] + c * d[1]).abs() <= SQUARE
+        let [x, y, _] = target.inverse().apply(scene.position_of("block"));
+        x.abs() <= SQUARE && y.abs() <= SQUARE
     }
 
     fn low_dim_state(&self, scene: &Scene) -> Vec<f64> {
@@ -154,20 +152,10 @@ mod tests {
             let scene = SlideBlockToColorTarget.scene(&mut rng, Palette::Training);
             let block = scene.object_pose(scene.find("block").unwrap());
             let yaw = block.rotation.to_euler_xyz()[2];
-            let squares: Vec<[f64; 2]> = ["target"]
-                .into_iter()
-                .map(String::from)
-                .chain(
-                    scene
-                        .objects
-                        .iter()
-                        .filter(|o| o.name.starts_with("square_"))
-                        .map(|o| o.name.clone()),
-                )
-                .map(|n| {
-                    let p = scene.position_of(&n);
-                    [p[0], p[1]]
-                })
+            // The target first, then the other squares, as the scene adds them.
+            let squares: Vec<[f64; 2]> = (scene.objects.iter())
+                .filter(|o| o.name == "target" || o.name.starts_with("square_"))
+                .map(|o| [o.pose.position[0], o.pose.position[1]])
                 .collect();
             let expected = placed([block.position[0], block.position[1]], yaw);
             assert_eq!(squares.len(), 4);
@@ -192,17 +180,16 @@ mod tests {
         let target = scene.find("target").unwrap();
         let yaw = 30f64.to_radians();
         scene.objects[target].pose.rotation = Quaternion::from_euler_xyz([0.0, 0.0, yaw]);
-        let centre = scene.position_of("target");
+        let square = scene.object_pose(target);
         let block = scene.find("block").unwrap();
-        let (s, c) = yaw.sin_cos();
         // In the square's own axes: 4.5 cm along one, inside; 4.5 cm along both, inside too (and
         // outside were the turn's sign wrong: 1.6 and 6.1 cm off in that frame); 6 cm, outside.
         for (along, across, solved) in
             [(0.045, 0.0, true), (0.045, 0.045, true), (0.06, 0.0, false), (0.0, -0.06, false)]
         {
+            let [x, y, _] = square.apply([along, across, 0.0]);
             let p = &mut scene.objects[block].pose.position;
-            p[0] = centre[0] + c * along - s * across;
-            p[1] = centre[1] + s * along + c * across;
+            (p[0], p[1]) = (x, y);
             assert_eq!(SlideBlockToColorTarget.success(&scene), solved, "{along} {across}");
         }
     }
