@@ -129,6 +129,40 @@ fn info_counts_the_network_and_the_frozen_clip_trunk_apart() {
 }
 
 #[test]
+fn info_saves_seeded_weights_that_predict_reads() {
+    let dir = std::env::temp_dir().join(format!("sgrv2-cli-save-weights-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let save = |name: &str, seed: &str| {
+        let path = dir.join(name);
+        let file = path.to_str().unwrap();
+        let out = sgrv2(&["info", "--preset", "tiny", "--save-weights", file, "--seed", seed]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("wrote"));
+        (path.clone(), std::fs::read(path).unwrap())
+    };
+    let (first, bytes) = save("a.safetensors", "3");
+    assert_eq!(save("b.safetensors", "3").1, bytes, "the same seed writes the same file");
+    assert_ne!(save("c.safetensors", "4").1, bytes, "another seed writes other weights");
+    let weights = first.to_str().unwrap();
+    let out = sgrv2(&[
+        "predict",
+        "--weights",
+        weights,
+        "--preset",
+        "tiny",
+        episode(0).to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 1024);
+    let out = sgrv2(&["info", "--preset", "tiny", "--seed", "3"]);
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("--save-weights"), "--seed alone is refused: {err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn predict_runs_a_model_folder_on_a_real_episode() {
     use burn::prelude::*;
     use sgrv2::model::SgrV2Config;

@@ -12,6 +12,7 @@ export function createApi() {
     lastPrediction: null,
     lastPredictionData: null,
     lastError: null,
+    lastCheckpoint: null,
     lastEvaluation: null,
     lastDenseStep: null,
     lastDenseStepData: null,

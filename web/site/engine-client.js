@@ -54,8 +54,8 @@ export class EngineClient {
 
   // Request::LoadModel -> ModelInfo; weights: Uint8Array.
   // The config.json text of a network preset with the authors' bounds and sampling.
-  presetConfig(preset) {
-    return this.request({ presetConfig: { preset } });
+  presetConfig(preset, semantic = '') {
+    return this.request({ presetConfig: { preset, semantic } });
   }
 
   loadModel(name, configJson, weights) {

@@ -208,11 +208,14 @@ export class Episodes {
   async loadCheckpoint(file) {
     const { api, engine, tasks } = this.page;
     const preset = $('checkpoint-preset').value;
+    const semantic = $('checkpoint-semantic').value;
     const name = file.path.split('/').pop();
     const started = performance.now();
-    const info = await engine.loadModel(name, await engine.presetConfig(preset), file.bytes);
-    const seconds = ((performance.now() - started) / 1000).toFixed(1);
-    tasks.addDropped(name, `${name} (${info.network}, ${(info.parameters / 1e6).toFixed(2)} M parameters, dropped; loaded in ${seconds} s)`);
+    const info = await engine.loadModel(name, await engine.presetConfig(preset, semantic), file.bytes);
+    const seconds = (performance.now() - started) / 1000;
+    api.lastCheckpoint = { ...info, bytes: file.bytes.length, loadSeconds: seconds };
+    const network = info.semantic ? `${info.network} + ${info.semantic}` : info.network;
+    tasks.addDropped(name, `${name} (${network}, ${(info.parameters / 1e6).toFixed(2)} M parameters, dropped; loaded in ${seconds.toFixed(1)} s)`);
     this.useTask(api.task, name);
   }
 

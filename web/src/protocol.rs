@@ -46,6 +46,10 @@ pub enum Request {
     PresetConfig {
         /// `xl`, `l`, `b`, `s` or `tiny`.
         preset: String,
+        /// The semantic branch's 2-D encoder (`clip`, the authors', or `mobilenet_v2`); none when
+        /// absent or empty.
+        #[serde(default)]
+        semantic: Option<String>,
     },
     /// Loads a model onto the active backend, replacing one of the same name. Reply: [`ModelInfo`].
     LoadModel {
@@ -229,7 +233,8 @@ pub struct ModelInfo {
     pub network: String,
     /// Points the network takes.
     pub points: usize,
-    /// Trainable parameters.
+    /// Parameters, a semantic trunk's included and BatchNorm's running statistics not (as
+    /// `sgrv2 info` counts them).
     pub parameters: usize,
     /// The backend it was built on.
     pub backend: Backend,
@@ -237,6 +242,11 @@ pub struct ModelInfo {
     pub unused_tensors: usize,
     /// Its control mode (`keyframe` or `dense`), from its `config.json`.
     pub control: Control,
+    /// Its semantic branch's 2-D encoder (`clip`, `mobilenet_v2`), if it has one.
+    pub semantic: Option<String>,
+    /// The engine's WebAssembly memory after building it, in bytes (a linear memory only grows,
+    /// so this is the most the engine has held so far).
+    pub engine_memory_bytes: f64,
 }
 
 /// A sample episode or a dropped one, as the timeline needs it.
@@ -594,7 +604,9 @@ pub async fn dispatch(request: JsValue) -> Result<JsValue, JsError> {
     match decode(request)? {
         Request::InitBackend { preference } => reply(&engine::init_backend(preference).await),
         Request::SetBackend { backend } => reply(&engine::set_backend(backend).await?),
-        Request::PresetConfig { preset } => reply(&engine::preset_config(&preset)?),
+        Request::PresetConfig { preset, semantic } => {
+            reply(&engine::preset_config(&preset, semantic.as_deref())?)
+        }
         Request::LoadModel { name, config_json, weights } => {
             reply(&engine::load_model(name, &config_json, weights.to_vec())?)
         }

@@ -101,6 +101,13 @@ async fn a_preset_config_builds_a_model_and_an_unknown_preset_is_named() {
     assert!(error.contains("has shape") || error.contains("missing"), "{error}");
     let error = call("presetConfig", &[("preset", "huge".into())]).await.unwrap_err();
     assert!(error.contains("huge") && error.contains("xl, l, b, s, tiny"), "{error}");
+    // With the authors' semantic branch: the config names CLIP; an unknown encoder is named.
+    let clip = call("presetConfig", &[("preset", "xl".into()), ("semantic", "clip".into())]).await;
+    let clip = clip.unwrap().as_string().unwrap();
+    assert!(clip.contains("\"semantic_encoder\":{\"encoder\":\"clip\"}"), "{clip}");
+    let error = call("presetConfig", &[("preset", "s".into()), ("semantic", "vgg".into())]).await;
+    let error = error.unwrap_err();
+    assert!(error.contains("vgg") && error.contains("clip, mobilenet_v2"), "{error}");
 }
 
 #[wasm_bindgen_test]

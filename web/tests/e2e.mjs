@@ -2,14 +2,16 @@
 // checks what a user sees — the first prediction drawn (canvas pixels), colour modes and keyframes,
 // a dropped PLY (outside the workspace: fitted), a real RLBench episode zipped at test time from
 // ../shared/rlbench, a garbage file's error and recovery, the closed loop and the evaluator, no
-// request leaving the site, a dense-control model's closed loop played to its end with the gripper's
-// path drawn — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
+// request leaving the site, a checkpoint of the authors' size (XL + CLIP) dropped and predicting, a
+// dense-control model's closed loop played to its end with the gripper's path drawn — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
 // within 1e-3 and `auto` passing over a software adapter for the CPU. Screenshots and the measured figures go to web/e2e-output/.
 //
 //   node --test web/tests/e2e.mjs        (after scripts/build-site.sh)
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
 import { mkdirSync, readdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { homedir } from 'node:os';
 import { join, relative } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -279,6 +281,91 @@ test('the page on the CPU backend: first prediction, view, timeline, drops, erro
   }
 });
 
+// The last prediction's record, its arrays as plain arrays (no cameras).
+function plainPrediction(page) {
+  return page.evaluate(() => {
+    const p = window.sgrv2.lastPredictionData;
+    const weights = Object.fromEntries(Object.entries(p.cloud.weights).map(([k, v]) => [k, Array.from(v)]));
+    return { ...p, cloud: { xyz: Array.from(p.cloud.xyz), targets: Array.from(p.cloud.targets), weights }, cameras: [] };
+  });
+}
+
+// The largest difference of two predictions' outputs: the action, the probabilities, every head's
+// weights and every point's vote.
+function maxDifference(gpu, cpu) {
+  let worst = 0;
+  const compare = (a, b) => {
+    assert.equal(a.length, b.length);
+    for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+  };
+  compare(gpu.position, cpu.position);
+  compare(gpu.quaternion, cpu.quaternion);
+  compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
+  for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.cloud.weights[head], cpu.cloud.weights[head]);
+  compare(gpu.cloud.targets, cpu.cloud.targets);
+  return worst;
+}
+
+// A checkpoint of the authors' network's size: PointNeXt-XL with the CLIP ResNet-50 trunk, its
+// seeded initial weights written by the native tool (`sgrv2 info --save-weights`, built by
+// scripts/build-site.sh into $CARGO_TARGET_DIR).
+function xlClipCheckpoint() {
+  const target = process.env.CARGO_TARGET_DIR ?? join(homedir(), '.cache', 'sgrv2', 'target');
+  const path = join(out, 'xl_clip.safetensors');
+  execFileSync(join(target, 'release', 'sgrv2'), ['info', '--preset', 'xl', '--semantic', 'clip', '--save-weights', path], { stdio: ['ignore', 'ignore', 'inherit'] });
+  return path;
+}
+
+// On WebGPU too with SGRV2_E2E_XL_WEBGPU=1: headless Chromium's adapter here is SwiftShader, on
+// which the prediction takes about 6 minutes.
+test('a checkpoint of the authors\' size (XL + CLIP, 66 M parameters) dropped: it loads and predicts on the CPU backend, with its load time and memory', async () => {
+  const checkpoint = xlClipCheckpoint();
+  const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: [...ARGS, '--enable-unsafe-webgpu'] });
+  try {
+    const { page, errors } = await open(browser, 'backend=cpu&task=push_button');
+    const before = await page.evaluate(() => window.sgrv2.lastPrediction);
+    await page.selectOption('#checkpoint-preset', 'xl');
+    await page.selectOption('#checkpoint-semantic', 'clip');
+    const started = Date.now();
+    await page.setInputFiles('#file-input', checkpoint);
+    await page.waitForFunction(() => window.sgrv2.lastError || (window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.model === 'xl_clip.safetensors'), null, { timeout: 600000 });
+    assert.equal(await page.evaluate(() => window.sgrv2.lastError), null);
+    const drawnMs = Date.now() - started;
+    const info = await page.evaluate(() => window.sgrv2.lastCheckpoint);
+    assert.equal(info.network, 'xl');
+    assert.equal(info.semantic, 'clip');
+    // 42,900,931 network and 23,527,264 frozen trunk parameters (`sgrv2 info`), none left unused.
+    assert.equal(info.parameters, 42900931 + 23527264);
+    assert.equal(info.unusedTensors, 0);
+    const prediction = await page.evaluate(() => window.sgrv2.lastPrediction);
+    assert.equal(prediction.points, 4096);
+    assert.equal(prediction.source, before.source, 'the XL model predicts on what was shown');
+    assert.ok(prediction.position.every(Number.isFinite), `position ${prediction.position}`);
+    figures.xlClipCheckpointMB = +(info.bytes / 1e6).toFixed(1);
+    figures.xlClipLoadSeconds = +info.loadSeconds.toFixed(1);
+    figures.xlClipEngineMemoryMB = Math.round(info.engineMemoryBytes / 1e6);
+    figures.xlClipDropToDrawnSeconds = +(drawnMs / 1000).toFixed(1);
+    figures.xlClipNetworkMs = Math.round(prediction.timings.networkMs);
+    const heap = await page.evaluate(() => performance.memory?.usedJSHeapSize ?? null);
+    if (heap !== null) figures.xlClipPageHeapMB = Math.round(heap / 1e6);
+    await page.screenshot({ path: join(out, 'page-xl-clip.png') });
+    if (process.env.SGRV2_E2E_XL_WEBGPU) {
+      const cpu = await plainPrediction(page);
+      const switched = Date.now();
+      await page.evaluate(() => window.sgrv2.setBackend('webgpu'));
+      await page.waitForFunction(() => window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.backend === 'webgpu', null, { timeout: 1200000, polling: 2000 });
+      const gpu = await plainPrediction(page);
+      figures.xlClipWebgpuSwitchToDrawnSeconds = +((Date.now() - switched) / 1000).toFixed(1);
+      figures.xlClipWebgpuNetworkMs = Math.round(gpu.timings.networkMs);
+      figures.xlClipWebgpuVsCpuMaxDifference = maxDifference(gpu, cpu);
+      assert.ok(figures.xlClipWebgpuVsCpuMaxDifference <= 1e-3, `WebGPU and CPU differ by ${figures.xlClipWebgpuVsCpuMaxDifference}`);
+    }
+    assert.deepEqual(errors, [], 'no console errors');
+  } finally {
+    await browser.close();
+  }
+});
+
 test('a dense-control model: chosen beside the keyframe ones, its closed loop played to the end with the path drawn, and evaluated', async () => {
   const browser = await chromium.launch({ executablePath: '/usr/bin/chromium', args: ARGS });
   try {
@@ -403,25 +490,7 @@ test('WebGPU (when headless Chromium offers an adapter) matches the CPU within 1
       return;
     }
     figures.webgpuFirstPredictionMs = Math.round(await page.evaluate(() => window.sgrv2.firstPredictionMs));
-    const plain = () => page.evaluate(() => {
-      const p = window.sgrv2.lastPredictionData;
-      const weights = Object.fromEntries(Object.entries(p.cloud.weights).map(([k, v]) => [k, Array.from(v)]));
-      return { ...p, cloud: { xyz: Array.from(p.cloud.xyz), targets: Array.from(p.cloud.targets), weights }, cameras: [] };
-    });
-    // The largest difference of two predictions' outputs.
-    const maxDifference = (gpu, cpu) => {
-      let worst = 0;
-      const compare = (a, b) => {
-        assert.equal(a.length, b.length);
-        for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
-      };
-      compare(gpu.position, cpu.position);
-      compare(gpu.quaternion, cpu.quaternion);
-      compare([gpu.gripperOpenProbability, gpu.ignoreCollisionsProbability], [cpu.gripperOpenProbability, cpu.ignoreCollisionsProbability]);
-      for (const head of ['translation', 'rotation', 'gripper', 'collision']) compare(gpu.cloud.weights[head], cpu.cloud.weights[head]);
-      compare(gpu.cloud.targets, cpu.cloud.targets);
-      return worst;
-    };
+    const plain = () => plainPrediction(page);
     const gpu = await plain();
     figures.webgpuNetworkMs = await page.evaluate(() => window.sgrv2.benchmark(5));
     await page.evaluate(() => window.sgrv2.setBackend('cpu'));

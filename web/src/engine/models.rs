@@ -5,11 +5,13 @@
 
 use super::{State, js_error, with_state};
 use crate::protocol::{Backend, ModelInfo};
-use burn::module::Module;
 use burn::prelude::Device;
 use sgrv2::model::SgrV2Config;
+use sgrv2::model::params::trainable_params;
+use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::{Control, DensePolicy, Policy, PolicyConfig};
 use std::rc::Rc;
+use wasm_bindgen::JsCast;
 use wasm_bindgen::prelude::*;
 
 /// A loaded model of either control mode.
@@ -43,8 +45,8 @@ impl AnyPolicy {
     /// What the page is told about it under `name`, built on `backend`.
     fn info(&self, name: String, backend: Backend) -> ModelInfo {
         let (config, parameters, report) = match self {
-            Self::Keyframe(p) => (&p.config, p.model.num_params(), &p.load_report),
-            Self::Dense(p) => (&p.config, p.model.num_params(), &p.load_report),
+            Self::Keyframe(p) => (&p.config, trainable_params(&p.model), &p.load_report),
+            Self::Dense(p) => (&p.config, trainable_params(&p.model), &p.load_report),
         };
         ModelInfo {
             network: config.network.name.clone(),
@@ -53,9 +55,17 @@ impl AnyPolicy {
             backend,
             unused_tensors: report.as_ref().map_or(0, |r| r.unexpected.len()),
             control: config.control,
+            semantic: config.network.semantic_encoder.map(|e| e.name().to_string()),
+            engine_memory_bytes: engine_memory_bytes(),
             name,
         }
     }
+}
+
+/// The engine's WebAssembly linear memory, in bytes.
+fn engine_memory_bytes() -> f64 {
+    let memory: js_sys::WebAssembly::Memory = wasm_bindgen::memory().unchecked_into();
+    memory.buffer().unchecked_into::<js_sys::ArrayBuffer>().byte_length() as f64
 }
 
 /// Loads the model `name` from its `config.json` text and `model.safetensors` bytes onto the active
@@ -69,11 +79,21 @@ pub fn load_model(name: String, config_json: &str, weights: Vec<u8>) -> Result<M
     Ok(policy.info(name, backend))
 }
 
-/// The `config.json` text of the network preset `preset` with the authors' bounds and sampling.
-pub fn preset_config(preset: &str) -> Result<String, JsError> {
-    let network = SgrV2Config::by_name(preset).ok_or_else(|| {
+/// The `config.json` text of the network preset `preset`, with the semantic branch of the 2-D
+/// encoder `semantic` (`clip`, `mobilenet_v2`; none if `None` or empty), and the authors' bounds
+/// and sampling.
+pub fn preset_config(preset: &str, semantic: Option<&str>) -> Result<String, JsError> {
+    let mut network = SgrV2Config::by_name(preset).ok_or_else(|| {
         JsError::new(&format!("preset {preset:?}: unknown; the presets are xl, l, b, s, tiny"))
     })?;
+    if let Some(name) = semantic.filter(|s| !s.is_empty()) {
+        let encoder = SemanticEncoder::by_name(name).ok_or_else(|| {
+            JsError::new(&format!(
+                "2-D encoder {name:?}: unknown; the encoders are clip, mobilenet_v2 (or none)"
+            ))
+        })?;
+        network = network.with_semantic(encoder);
+    }
     serde_json::to_string(&PolicyConfig::new(network)).map_err(js_error)
 }
 

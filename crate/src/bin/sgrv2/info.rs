@@ -1,4 +1,5 @@
-//! `sgrv2 info --preset P`: the network's layers and its parameter counts per part.
+//! `sgrv2 info --preset P`: the network's layers and its parameter counts per part, and with
+//! `--save-weights` its seeded initial weights (a file of the network's size, for the page's drop).
 
 use crate::options::BackendArg;
 use anyhow::Context;
@@ -26,6 +27,14 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Also write the network's initial weights (burn's initialisation seeded by `--seed`, the
+    /// trunk's too) as a safetensors weights file: untrained, a file of the network's real size,
+    /// for trying its load and latency (the page's checkpoint drop, `predict --weights`).
+    #[arg(long, value_name = "FILE")]
+    save_weights: Option<std::path::PathBuf>,
+    /// The seed of `--save-weights`.
+    #[arg(long, default_value_t = 0, requires = "save_weights")]
+    seed: u64,
     #[command(flatten)]
     backend: BackendArg,
 }
@@ -76,7 +85,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let encoder = crate::options::semantic_encoder(name, None)?;
         config = config.with_semantic(encoder);
     }
-    let model = config.init(&args.backend.device()?);
+    let device = args.backend.device()?;
+    device.seed(args.seed);
+    let model = config.init(&device);
+    if let Some(path) = &args.save_weights {
+        sgrv2::model::weights::save_weights_file(&model, path)?;
+        let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+        eprintln!("wrote {} ({:.1} MB, seed {})", path.display(), bytes as f64 / 1e6, args.seed);
+    }
     // The frozen trunk is counted on its own: it is not trained.
     let frozen = model.frozen_params();
     let (network, trunk) = model.without_trunk();

@@ -104,6 +104,10 @@ pub struct Args {
     /// MobileNetV2's `features` block the branch reads (default 6: 32 channels at 1/8).
     #[arg(long)]
     semantic_layer: Option<usize>,
+    /// Channels the projection maps the trunk's features to, per point (default: the authors'
+    /// `4 x width`, 64 for `tiny`).
+    #[arg(long)]
+    semantic_width: Option<usize>,
     /// The trunk's pretrained weights (default for `mobilenet_v2`: the `.pth` that
     /// `scripts/fetch-assets.sh` fetches).
     #[arg(long)]
@@ -215,6 +219,7 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         head_channels: None,
         semantic: None,
         semantic_layer: None,
+        semantic_width: None,
         semantic_weights: None,
         seed: 0,
         no_augmentation: false,
@@ -451,6 +456,7 @@ impl Args {
         let semantic = [
             ("semantic", self.semantic.clone()),
             ("semantic-layer", self.semantic_layer.map(|v| v.to_string())),
+            ("semantic-width", self.semantic_width.map(|v| v.to_string())),
             ("semantic-weights", self.semantic_weights.as_ref().map(|p| p.display().to_string())),
         ];
         for (name, value) in numbers.into_iter().chain(semantic) {
@@ -524,8 +530,16 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if let Some(name) = &args.semantic {
         network =
             network.with_semantic(crate::options::semantic_encoder(name, args.semantic_layer)?);
-    } else if args.semantic_layer.is_some() || args.semantic_weights.is_some() {
-        anyhow::bail!("--semantic-layer and --semantic-weights need --semantic");
+        match args.semantic_width {
+            Some(0) => anyhow::bail!("--semantic-width 0: the projection needs 1 channel or more"),
+            Some(width) => network.semantic_channels = Some(width),
+            None => {}
+        }
+    } else if args.semantic_layer.is_some()
+        || args.semantic_weights.is_some()
+        || args.semantic_width.is_some()
+    {
+        anyhow::bail!("--semantic-layer, --semantic-width and --semantic-weights need --semantic");
     }
     if args.control == ControlArg::Dense {
         return dense_train_config(args, network);
@@ -783,6 +797,7 @@ mod tests {
         let mut args = shipped("pick_and_lift", "runs/x".into(), true, BackendArg::default())
             .with_semantic(Some("mobilenet_v2".into()));
         args.semantic_layer = Some(3);
+        args.semantic_width = Some(32);
         args.ablation = Ablation::NoDecoder;
         args.demos = 10;
         args.perturb_yaw = Some(22.5);
@@ -806,6 +821,13 @@ mod tests {
         assert_eq!(parsed.semantic.as_deref(), Some("mobilenet_v2"));
         assert_eq!(parsed.semantic_layer, Some(3));
         let config = train_config(&parsed).expect("a semantic configuration");
+        assert_eq!(config.policy.network.semantic_channels, Some(32));
+        let mut geometric = parsed.with_semantic(None);
+        let refused = train_config(&geometric).expect_err("--semantic-width without --semantic");
+        assert!(refused.to_string().contains("--semantic-width"), "{refused}");
+        geometric.semantic_layer = None;
+        geometric.semantic_width = None;
+        assert_eq!(train_config(&geometric).unwrap().policy.network.semantic_channels, None);
         assert_eq!(config.policy.network.yaw_label_period_degrees, Some(90.0));
         assert_eq!(config.augmentation.mirror, 0.5);
         let encoder = config.policy.network.semantic_encoder;
