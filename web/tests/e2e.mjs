@@ -337,6 +337,7 @@ test('a checkpoint of the authors\' size (XL + CLIP, 66 M parameters) dropped: i
     // 42,900,931 network and 23,527,264 frozen trunk parameters (`sgrv2 info`), none left unused.
     assert.equal(info.parameters, 42900931 + 23527264);
     assert.equal(info.unusedTensors, 0);
+    assert.ok(info.engineMemoryBytes > info.bytes, `the engine holds the weights: ${info.engineMemoryBytes} bytes of memory for a ${info.bytes}-byte file`);
     const prediction = await page.evaluate(() => window.sgrv2.lastPrediction);
     assert.equal(prediction.points, 4096);
     assert.equal(prediction.source, before.source, 'the XL model predicts on what was shown');
