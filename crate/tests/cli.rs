@@ -13,6 +13,17 @@ fn sgrv2(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sgrv2")).args(args).output().unwrap()
 }
 
+/// `sgrv2 predict --weights W --preset P` on frame 0 of the real episode0: the points it predicts
+/// with (one vote each in its JSON).
+fn predicted_points(weights: &str, preset: &str) -> usize {
+    let episode = episode(0);
+    let args = ["predict", "--weights", weights, "--preset", preset, episode.to_str().unwrap()];
+    let out = sgrv2(&[&args[..], &["--json"]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v["prediction"]["points"].as_array().unwrap().len()
+}
+
 #[test]
 fn inspect_json_reports_counts_and_keyframes() {
     let out = sgrv2(&["inspect", episode(1).to_str().unwrap(), "--json"]);
@@ -143,19 +154,7 @@ fn info_saves_seeded_weights_that_predict_reads() {
     let (first, bytes) = save("a.safetensors", "3");
     assert_eq!(save("b.safetensors", "3").1, bytes, "the same seed writes the same file");
     assert_ne!(save("c.safetensors", "4").1, bytes, "another seed writes other weights");
-    let weights = first.to_str().unwrap();
-    let out = sgrv2(&[
-        "predict",
-        "--weights",
-        weights,
-        "--preset",
-        "tiny",
-        episode(0).to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 1024);
+    assert_eq!(predicted_points(first.to_str().unwrap(), "tiny"), 1024);
     let out = sgrv2(&["info", "--preset", "tiny", "--seed", "3"]);
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("--save-weights"), "--seed alone is refused: {err}");
@@ -699,18 +698,7 @@ fn predict_and_eval_run_the_authors_checkpoint_with_its_preset() {
     let pt = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/reference/checkpoints/weights/800/SGR_Agent.pt");
     let pt = pt.to_str().unwrap();
-    let out = sgrv2(&[
-        "predict",
-        "--weights",
-        pt,
-        "--preset",
-        "s",
-        episode(0).to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["prediction"]["points"].as_array().unwrap().len(), 4096);
+    assert_eq!(predicted_points(pt, "s"), 4096);
     let out = sgrv2(&[
         "eval",
         "--weights",

@@ -3,8 +3,9 @@
 // a dropped PLY (outside the workspace: fitted), a real RLBench episode zipped at test time from
 // ../shared/rlbench, a garbage file's error and recovery, the closed loop and the evaluator, no
 // request leaving the site, a checkpoint of the authors' size (XL + CLIP) dropped and predicting, a
-// dense-control model's closed loop played to its end with the gripper's path drawn — and, where the browser offers a WebGPU adapter, WebGPU against the CPU
-// within 1e-3 and `auto` passing over a software adapter for the CPU. Screenshots and the measured figures go to web/e2e-output/.
+// dense-control model's closed loop played to its end with the gripper's path drawn — and, where
+// the browser offers a WebGPU adapter, WebGPU against the CPU within 1e-3 and `auto` passing over a
+// software adapter for the CPU. Screenshots and the measured figures go to web/e2e-output/.
 //
 //   node --test web/tests/e2e.mjs        (after scripts/build-site.sh)
 import { test, before, after } from 'node:test';
@@ -329,8 +330,8 @@ test('a checkpoint of the authors\' size (XL + CLIP, 66 M parameters) dropped: i
     const started = Date.now();
     await page.setInputFiles('#file-input', checkpoint);
     await page.waitForFunction(() => window.sgrv2.lastError || (window.sgrv2.status === 'ready' && window.sgrv2.lastPrediction.model === 'xl_clip.safetensors'), null, { timeout: 600000 });
-    assert.equal(await page.evaluate(() => window.sgrv2.lastError), null);
     const drawnMs = Date.now() - started;
+    assert.equal(await page.evaluate(() => window.sgrv2.lastError), null);
     const info = await page.evaluate(() => window.sgrv2.lastCheckpoint);
     assert.equal(info.network, 'xl');
     assert.equal(info.semantic, 'clip');
