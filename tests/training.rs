@@ -142,7 +142,11 @@ fn dense_training_repeats_for_a_seed_and_a_resume_equals_one_run() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let task = task_by_name("reach_target").unwrap();
     let episode = demonstrate(task, 0).unwrap().episode;
-    let set = DenseTrainingSet::new(vec![episode], sgrv2::geometry::SceneBounds::RLBENCH);
+    let set = DenseTrainingSet::new(
+        vec![episode],
+        sgrv2::geometry::SceneBounds::RLBENCH,
+        sgrv2::data::DenseTurn::Step,
+    );
     let config = dense_config(4, 2);
     let (a, b, c) = (scratch("dense-a"), scratch("dense-b"), scratch("dense-c"));
     let weights = |r: &DenseTrainedRun| save_dense_weights(&r.model).unwrap();

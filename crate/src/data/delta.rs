@@ -4,7 +4,7 @@
 //! episodes, recorded at one frame per 2 cm or 10 degrees of motion at most, are dense
 //! demonstrations as they are.
 
-use super::Episode;
+use super::{Episode, discover_keyframes};
 use crate::geometry::{Pose, Quaternion};
 use serde::{Deserialize, Serialize};
 
@@ -98,6 +98,40 @@ pub fn dense_actions(episode: &Episode) -> Vec<DeltaAction> {
         .collect()
 }
 
+/// What a dense action's turn is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DenseTurn {
+    /// The turn to the next frame (the paper's delta rotation).
+    #[default]
+    Step,
+    /// The turn left to the next keyframe's orientation, of which one step takes at most
+    /// [`MAX_STEP_RADIANS`].
+    // NOTE: not the paper's. The suite's expert turns evenly along a motion, so a step's turn is
+    // the turn left over the frames left: a cube's side faces give the turn left (their normals'
+    // azimuth in the gripper's frame, `model::yaw_frames`), the frames left only the distance to
+    // where the motion ends. The turn left alone is what those faces show (docs/studies/rotation.md,
+    // section 26).
+    ToKeyframe,
+}
+
+/// The actions of `episode` as a dense policy with `turn` learns them: [`dense_actions`], with
+/// [`DenseTurn::ToKeyframe`] each one's turn the one left from its frame to the next keyframe's
+/// orientation ([`discover_keyframes`]; the last frame's after the last keyframe).
+pub fn dense_labels(episode: &Episode, turn: DenseTurn) -> Vec<DeltaAction> {
+    let mut actions = dense_actions(episode);
+    if turn == DenseTurn::ToKeyframe {
+        let keyframes = discover_keyframes(episode);
+        let last = episode.frames.len().saturating_sub(1);
+        for (t, action) in actions.iter_mut().enumerate() {
+            let k = keyframes.iter().copied().find(|&k| k > t).unwrap_or(last);
+            let (from, to) = (&episode.frames[t].gripper_pose, &episode.frames[k].gripper_pose);
+            action.rotation = DeltaAction::between(from, to, action.gripper_open).rotation;
+        }
+    }
+    actions
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,6 +162,35 @@ mod tests {
         let b = pose([0.0, 0.0, 0.9], [std::f64::consts::PI, 0.0, 0.0]);
         let t = DeltaAction::between(&a, &b, true).translation;
         assert!((t[2] - 0.1).abs() < 1e-12 && t[0].abs() < 1e-12 && t[1].abs() < 1e-12, "{t:?}");
+    }
+
+    #[test]
+    fn a_turn_to_the_keyframe_is_what_the_steps_left_turn_together() {
+        use crate::sim::{demonstrate, task_by_name};
+        let demo = demonstrate(task_by_name("pick_and_lift").unwrap(), 3).unwrap();
+        let episode = &demo.episode;
+        let (steps, left) =
+            (dense_labels(episode, DenseTurn::Step), dense_labels(episode, DenseTurn::ToKeyframe));
+        assert_eq!(steps, dense_actions(episode));
+        let keyframes = discover_keyframes(episode);
+        assert_eq!(keyframes, demo.keyframes);
+        let approach = keyframes[0];
+        // Frame 0's turn left is every step's turn to the approach, composed.
+        let mut pose = episode.frames[0].gripper_pose;
+        for action in &steps[..approach] {
+            pose = action.apply(&pose);
+        }
+        let composed = DeltaAction::between(&episode.frames[0].gripper_pose, &pose, true);
+        let turn = |v: [f64; 3]| Quaternion::from_axis_angle(v);
+        assert!(turn(left[0].rotation).angle_to(&turn(composed.rotation)) < 1e-9);
+        assert!(left[0].angle() > 5f64.to_radians(), "seed 3's block needs a turn");
+        // Translations and open states are the steps'; on the approach keyframe the next is the grasp.
+        for (s, l) in steps.iter().zip(&left) {
+            assert_eq!((s.translation, s.gripper_open), (l.translation, l.gripper_open));
+        }
+        let at = |t: usize| episode.frames[t].gripper_pose;
+        let next = DeltaAction::between(&at(approach), &at(keyframes[1]), true).rotation;
+        assert_eq!(left[approach].rotation, next);
     }
 
     #[test]

@@ -15,7 +15,10 @@ pub mod samples;
 pub mod sampling;
 pub mod scan;
 
-pub use delta::{DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, dense_actions};
+pub use delta::{
+    DENSE_CAMERAS, DeltaAction, DenseTurn, MAX_STEP_METRES, MAX_STEP_RADIANS, dense_actions,
+    dense_labels,
+};
 pub use episode::{CameraView, DepthImage, Episode, KeyframeAction, Observation, RgbImage};
 pub use error::DataError;
 pub use files::FileMap;

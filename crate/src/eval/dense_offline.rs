@@ -1,8 +1,10 @@
 //! Dense control's offline errors against held-out demonstrations: at every frame, the policy's
 //! delta action against the demonstrated one — the angle between the directions (steps that move),
-//! the difference of the magnitudes, the angle between the turns, and the open state.
+//! the difference of the magnitudes, the angle between the turns, and the open state. The
+//! demonstrated turn is the policy's kind (`dense_labels`: a step's, or the one left to the next
+//! keyframe), shortened to what one step takes.
 
-use crate::data::{DeltaAction, Episode, dense_actions};
+use crate::data::{DeltaAction, Episode, MAX_STEP_METRES, MAX_STEP_RADIANS, dense_labels};
 use crate::geometry::Quaternion;
 use crate::policy::{DensePolicy, PolicyError, read_sync};
 use serde::{Deserialize, Serialize};
@@ -47,7 +49,9 @@ pub async fn dense_offline_async(
     let mut r = DenseOfflineReport::default();
     let mut moving = 0usize;
     for episode in episodes {
-        for (frame, truth) in dense_actions(episode).iter().enumerate() {
+        let labels = dense_labels(episode, policy.config.dense_turn);
+        for (frame, label) in labels.iter().enumerate() {
+            let truth = label.clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);
             let predicted: DeltaAction = policy.act_async(&episode.frames[frame]).await?.action;
             r.count += 1;
             if truth.moves()

@@ -114,7 +114,8 @@ pub struct SgrV2Config {
     pub point_normals: Option<NormalEncoding>,
     /// With `point_normals`: each point predicts the rotation's z-axis bins in its own yaw frame,
     /// the azimuth of its normal folded into this period in degrees (`model::yaw_frames`; 90 for
-    /// cubes), or `None` as the authors' (every point in the world frame).
+    /// cubes), or `None` as the authors' (every point in the world frame). In dense control each
+    /// point's turn about the gripper's axis gains that frame yaw times a gain it predicts.
     #[config(default = "None")]
     pub point_yaw_frame_degrees: Option<f64>,
     /// With `point_normals`: each point predicts the horizontal part of its translation offset in

@@ -6,11 +6,19 @@
 
 use super::activation::Activation;
 use super::dense::DenseBlock;
+use super::yaw_frames::turns_to_world;
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
 /// Guards the direction's normalization of a target at the gripper itself.
 const DIRECTION_EPSILON: f64 = 1e-6;
+
+/// The scale of a point's predicted frame gain (`turns_to_world`).
+// NOTE: a step takes a share of the turn left, 10 degrees a frame at most of up to 45 (the fold):
+// 0-0.3. The layer's fresh outputs are of order 1, which times a 45-degree frame yaw would start
+// the rotation term (degrees squared) near 2,000 beside a total of about 10; a tenth starts it
+// near the demonstrations' own turns.
+const FRAME_GAIN_SCALE: f64 = 0.1;
 
 /// The aggregated dense action and the per-point predictions behind it. Magnitude and rotation
 /// are in the units the training targets use (see `train::dense_loss`).
@@ -62,7 +70,7 @@ pub struct DenseHeads {
     pub f_rot_grip_stem: DenseBlock,
     /// Rotation / open layer 1.
     pub f_rot_grip1: DenseBlock,
-    /// Rotation / open layer 2, `C -> 3 + 2`.
+    /// Rotation / open layer 2, `C -> 3 + 2` (`+ 1`, the frame gain, with `turn_frame`).
     pub f_rot_grip2: DenseBlock,
     /// The four weight heads (direction, magnitude, rotation, open), two layers each.
     pub f_attention: Vec<[DenseBlock; 2]>,
@@ -70,6 +78,9 @@ pub struct DenseHeads {
     pub absolute_position: bool,
     /// Ablation: every point weighs `1 / N`.
     pub uniform_weights: bool,
+    /// Each point's turn about the gripper's axis gains its frame yaw times a gain it predicts
+    /// (`point_yaw_frame_degrees`, `model::yaw_frames`).
+    pub turn_frame: bool,
 }
 
 /// The weighted average over the points.
@@ -82,11 +93,13 @@ fn weighted_sum(values: Tensor<3>, weights: Tensor<2>) -> Tensor<2> {
 }
 
 impl DenseHeads {
-    /// The heads on point features `channels` wide, with the two ablations that change them.
+    /// The heads on point features `channels` wide, with the two ablations that change them and the
+    /// turn's frame.
     pub fn new(
         channels: usize,
         absolute_position: bool,
         uniform_weights: bool,
+        turn_frame: bool,
         device: &Device,
     ) -> Self {
         let (relu, identity) = (Activation::Relu, Activation::Identity);
@@ -100,10 +113,11 @@ impl DenseHeads {
             f_mag2: dense(c, 1, identity),
             f_rot_grip_stem: dense(c, c, relu),
             f_rot_grip1: dense(c, c, relu),
-            f_rot_grip2: dense(c, 5, identity),
+            f_rot_grip2: dense(c, 5 + usize::from(turn_frame), identity),
             f_attention: (0..4).map(|_| [dense(c, c, relu), dense(c, 1, identity)]).collect(),
             absolute_position,
             uniform_weights,
+            turn_frame,
         }
     }
 
@@ -120,9 +134,17 @@ impl DenseHeads {
         softmax(second.forward(first.forward(stem)), 1).reshape([b, n])
     }
 
+    /// `frame_yaws`: each point's frame yaw, read with `turn_frame` (which needs it).
+    ///
     /// # Shapes
-    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (end-effector frame, normalized) -> [`DenseOutput`].
-    pub fn forward(&self, features: Tensor<3>, xyz: Tensor<3>) -> DenseOutput {
+    /// `features: [B, N, C]`, `xyz: [B, N, 3]` (end-effector frame, normalized), `frame_yaws:
+    /// [B, N, 1]` (degrees) -> [`DenseOutput`].
+    pub fn forward(
+        &self,
+        features: Tensor<3>,
+        xyz: Tensor<3>,
+        frame_yaws: Option<Tensor<3>>,
+    ) -> DenseOutput {
         let trans_stem = self.f_trans_stem.forward(features.clone()); // [B, N, C]
         let offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
         let point_targets = if self.absolute_position { offset } else { offset + xyz };
@@ -131,7 +153,11 @@ impl DenseHeads {
         let point_magnitudes = self.f_mag2.forward(self.f_mag1.forward(trans_stem.clone()));
         let rg_stem = self.f_rot_grip_stem.forward(features); // [B, N, C]
         let hidden = self.f_rot_grip1.forward(rg_stem.clone()); // [B, N, C]
-        let point_rotations = self.f_rot_grip2.forward_outputs(hidden.clone(), 0, 3); // [B, N, 3]
+        let mut point_rotations = self.f_rot_grip2.forward_outputs(hidden.clone(), 0, 3); // [B, N, 3]
+        if let Some(yaws) = frame_yaws.filter(|_| self.turn_frame) {
+            let gain = self.f_rot_grip2.forward_outputs(hidden.clone(), 5, 1) * FRAME_GAIN_SCALE;
+            point_rotations = turns_to_world(point_rotations, gain, yaws);
+        }
         let point_open_probs = softmax(self.f_rot_grip2.forward_outputs(hidden, 3, 2), 2);
         let weights_direction = self.weights(0, trans_stem.clone());
         let weights_magnitude = self.weights(1, trans_stem);

@@ -6,7 +6,7 @@ use super::config::SgrV2Config;
 use super::error::ModelError;
 use super::plan::{BatchPlan, CloudPlan};
 use super::semantic::taps::{PixelTaps, TapTensors};
-use super::yaw_frames::{frame_shifts, offset_turns, world_index};
+use super::yaw_frames::{frame_shifts, frame_yaws, offset_turns, world_index};
 use crate::geometry::Point;
 use burn::prelude::*;
 
@@ -22,6 +22,9 @@ pub struct NetworkInput {
     /// `[B, N, bins]` the gather index that turns each point's z-axis rotation bins from its own
     /// yaw frame into the world's, for a network with `point_yaw_frame_degrees`.
     pub yaw_frames: Option<Tensor<3, Int>>,
+    /// `[B, N, 1]` each point's yaw frame in degrees (0 without one), the frame of dense control's
+    /// continuous turn, for a network with `point_yaw_frame_degrees`.
+    pub frame_yaws: Option<Tensor<3>>,
     /// `[B, N, 2]` the cosine and sine of each point's offset frame, for a network with
     /// `point_offset_frame`.
     pub offset_frames: Option<Tensor<3>>,
@@ -182,6 +185,11 @@ impl NetworkInput {
             let index = world_index(&frame_shifts(normal, period, bins), bins);
             Tensor::from_data(TensorData::new(index, [batch, n, bins]), device)
         });
+        // NOTE: both frames' forms are built for either network (the keyframe heads read the
+        // index, the dense heads the yaws); the unread one costs about a millisecond a batch.
+        let frame_yaws = config.point_yaw_frame_degrees.zip(normal).map(|(period, normal)| {
+            Tensor::from_data(TensorData::new(frame_yaws(normal, period), [batch, n, 1]), device)
+        });
         let offset_frames = normal.filter(|_| config.offset_frame()).map(|normal| {
             Tensor::from_data(TensorData::new(offset_turns(normal), [batch, n, 2]), device)
         });
@@ -191,6 +199,7 @@ impl NetworkInput {
             normal: normal
                 .map(|v| Tensor::from_data(TensorData::new(v.to_vec(), [batch, n, 3]), device)),
             yaw_frames,
+            frame_yaws,
             offset_frames,
             proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
             semantic,

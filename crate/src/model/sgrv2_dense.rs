@@ -44,13 +44,6 @@ impl SgrV2Config {
                 reason: "dense control has no semantic branch yet".into(),
             });
         }
-        if let Some(period) = self.point_yaw_frame_degrees {
-            return Err(ModelError::Config {
-                field: "point_yaw_frame_degrees".into(),
-                value: period.to_string(),
-                reason: "dense control predicts a continuous turn, not yaw bins in a frame".into(),
-            });
-        }
         if self.offset_frame() {
             return Err(ModelError::Config {
                 field: "point_offset_frame".into(),
@@ -77,6 +70,7 @@ impl SgrV2Config {
                 self.head_channels,
                 self.ablation.absolute_position || no_decoder,
                 self.ablation.uniform_weights,
+                self.point_yaw_frame_degrees.is_some(),
                 device,
             ),
             config: self.clone(),
@@ -94,14 +88,15 @@ impl SgrV2Dense {
     ///
     /// # Shapes
     /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]`,
-    /// `input.normal: [B, N, 3]` (with `point_normals`) -> [`DenseOutput`] with `N` points (1 with
+    /// `input.normal: [B, N, 3]` (with `point_normals`; each point's turn in its yaw frame with
+    /// `point_yaw_frame_degrees`) -> [`DenseOutput`] with `N` points (1 with
     /// no decoder).
     pub fn forward(&self, input: &NetworkInput) -> DenseOutput {
         let mut trace = Trace::off();
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
         let features = point_features(vec![rgb], self.normals(), input, &mut trace); // [B, 64 (+ 32), N]
         let (head, xyz) = self.point_network.forward(features, None, input, &mut trace);
-        self.heads.forward(head.swap_dims(1, 2), xyz)
+        self.heads.forward(head.swap_dims(1, 2), xyz, input.frame_yaws.clone())
     }
 
     /// Trainable parameters (BatchNorm's running statistics not counted).
@@ -164,5 +159,37 @@ mod tests {
         let (da, db) = (values(a.direction.unsqueeze()), values(b.direction.unsqueeze()));
         assert!((0..3).all(|k| (db[k] - expected[k]).abs() < 1e-4), "{db:?} vs {expected:?}");
         assert!((0..3).any(|k| (db[k] - da[k]).abs() > 1e-3), "the direction did not turn");
+    }
+
+    #[test]
+    fn a_turn_frame_moves_the_turn_about_the_axis_at_the_points_with_a_frame_alone() {
+        use crate::model::point_features::NormalEncoding;
+        let device = Device::flex();
+        device.seed(6);
+        let mut config = SgrV2Config::tiny();
+        config.num_points = 256;
+        config.point_normals = Some(NormalEncoding::Harmonics);
+        config.point_yaw_frame_degrees = Some(90.0);
+        let network = config.init_dense(&device).unwrap();
+        let n = config.num_points;
+        let xyz: Vec<f32> = (0..3 * n).map(|i| (i * 37 % 101) as f32 / 101.0 - 0.5).collect();
+        let rgb = vec![0.1f32; 3 * n];
+        // Every third point on a vertical face looking along (i degrees), the rest level.
+        let normal: Vec<f32> = (0..n)
+            .flat_map(|i| {
+                let (s, c) = (i as f32 + 1.0).to_radians().sin_cos();
+                if i % 3 == 0 { [c, s, 0.0] } else { [0.0, 0.0, 1.0] }
+            })
+            .collect();
+        let arrays = BatchArrays::cloud(&xyz, &rgb, Some(&normal), &[0.0; 4]);
+        let mut input = NetworkInput::from_arrays(&config, &arrays, &device).unwrap();
+        let framed = values(network.forward(&input).point_rotations);
+        input.frame_yaws = Some(Tensor::zeros([1, n, 1], &device));
+        let unframed = values(network.forward(&input).point_rotations);
+        for (i, (f, u)) in framed.chunks(3).zip(unframed.chunks(3)).enumerate() {
+            assert!((f[0] - u[0]).abs() < 1e-6 && (f[1] - u[1]).abs() < 1e-6, "point {i}");
+            let moved = (f[2] - u[2]).abs() > 1e-6;
+            assert_eq!(moved, i % 3 == 0, "point {i}: {} vs {}", f[2], u[2]);
+        }
     }
 }

@@ -5,6 +5,8 @@
 //! - `point_yaw_frame_degrees`: the rotation's z-axis bins, the azimuth folded into the period. The
 //!   z Euler angle is applied last, so a turn of the world about the vertical moves it, and its bins,
 //!   by exactly that turn.
+//! - `point_yaw_frame_degrees` in dense control: the continuous turn's component about the
+//!   gripper's axis gains the point's frame yaw times a gain the point predicts.
 //! - `point_offset_frame`: the horizontal part of the translation offset, the azimuth unfolded (the
 //!   normal points out of its face, so a face's own frame has no symmetry to fold).
 // NOTE: not the authors'. It is the rotation's counterpart of SGRv2's relative position: the points
@@ -19,9 +21,19 @@ use burn::prelude::*;
 /// horizontal at most) and has a frame of its own.
 pub const FRAME_MIN_HORIZONTAL: f32 = 0.85;
 
-/// Each point's frame turn in rotation bins: the azimuth of its normal folded into
-/// `[-period / 2, period / 2)` degrees and rounded to a bin of `360 / bins` degrees; 0 for a
-/// point on a level surface or without a normal.
+/// A point's yaw frame in degrees: the azimuth of its normal `n` folded into
+/// `[-period / 2, period / 2)`, or `None` for a point on a level surface or without a normal.
+pub fn frame_yaw_degrees(n: &[f32], period_degrees: f64) -> Option<f64> {
+    let horizontal = (n[0] * n[0] + n[1] * n[1]).sqrt();
+    if horizontal < FRAME_MIN_HORIZONTAL {
+        return None;
+    }
+    let azimuth = f64::from(n[1]).atan2(f64::from(n[0])).to_degrees();
+    Some((azimuth + period_degrees / 2.0).rem_euclid(period_degrees) - period_degrees / 2.0)
+}
+
+/// Each point's frame turn in rotation bins: [`frame_yaw_degrees`] rounded to a bin of
+/// `360 / bins` degrees; 0 for a point without a frame.
 ///
 /// # Shapes
 /// `normal: [N * 3]` -> `[N]`.
@@ -30,16 +42,37 @@ pub fn frame_shifts(normal: &[f32], period_degrees: f64, bins: usize) -> Vec<i64
     normal
         .chunks_exact(3)
         .map(|n| {
-            let horizontal = (n[0] * n[0] + n[1] * n[1]).sqrt();
-            if horizontal < FRAME_MIN_HORIZONTAL {
-                return 0;
-            }
-            let azimuth = f64::from(n[1]).atan2(f64::from(n[0])).to_degrees();
-            let folded =
-                (azimuth + period_degrees / 2.0).rem_euclid(period_degrees) - period_degrees / 2.0;
-            (folded / resolution).round() as i64
+            frame_yaw_degrees(n, period_degrees).map_or(0, |y| (y / resolution).round() as i64)
         })
         .collect()
+}
+
+/// Each point's frame yaw in degrees ([`frame_yaw_degrees`]; 0 for a point without a frame), the
+/// frame of dense control's continuous turn ([`turns_to_world`]).
+///
+/// # Shapes
+/// `normal: [N * 3]` -> `[N]`.
+pub fn frame_yaws(normal: &[f32], period_degrees: f64) -> Vec<f32> {
+    normal
+        .chunks_exact(3)
+        .map(|n| frame_yaw_degrees(n, period_degrees).unwrap_or(0.0) as f32)
+        .collect()
+}
+
+/// Dense control's per-point turns with their frame: the z component (the turn about the
+/// gripper's axis, vertical when it points down) gains `gain * yaw`, the point's frame yaw in the
+/// rotation unit (degrees) times a gain the point predicts; x and y stay. A cube's side-face
+/// points share one gain whatever its turn: the step's share of the turn left, which a point reads
+/// from how far it lies from the gripper.
+///
+/// # Shapes
+/// `rotations: [B, N, 3]`, `gain: [B, N, 1]`, `yaws: [B, N, 1]` -> `[B, N, 3]`.
+pub fn turns_to_world(rotations: Tensor<3>, gain: Tensor<3>, yaws: Tensor<3>) -> Tensor<3> {
+    let [b, n, _] = rotations.dims();
+    let xy = rotations.clone().narrow(2, 0, 2);
+    let z = rotations.narrow(2, 2, 1) + gain * yaws;
+    debug_assert_eq!(z.dims(), [b, n, 1]);
+    Tensor::cat(vec![xy, z], 2)
 }
 
 /// The frames a forward pass turns the points' predictions from (none: the world's).
@@ -120,6 +153,36 @@ mod tests {
         assert_eq!(frame_shifts(&normal, 90.0, 72), vec![4, 4, 4, 4, 0, 0]);
         // Over a whole turn each face keeps its own azimuth.
         assert_eq!(frame_shifts(&normal, 360.0, 72)[..4], [4, 22, -32, -14]);
+    }
+
+    #[test]
+    fn a_dense_turn_gains_its_frame_yaw_about_the_axis_alone() {
+        let device = Device::flex();
+        let face = |degrees: f64| {
+            let (s, c) = degrees.to_radians().sin_cos();
+            [c as f32, s as f32, 0.0]
+        };
+        // Two faces of one cube turned by 20 degrees, a face at 130 (folded: 40), a level point.
+        let normal: Vec<f32> = [face(20.0), face(-70.0), face(130.0), [0.0, 0.1, 0.99]]
+            .into_iter()
+            .flatten()
+            .collect();
+        let yaws = frame_yaws(&normal, 90.0);
+        let expected = [20.0, 20.0, 40.0, 0.0];
+        for (y, e) in yaws.iter().zip(expected) {
+            assert!((y - e).abs() < 1e-4, "{yaws:?}");
+        }
+        let tensor =
+            |v: Vec<f32>, c: usize| Tensor::<3>::from_data(TensorData::new(v, [1, 4, c]), &device);
+        let rotations = tensor([1.0f32, -2.0, 0.5].repeat(4), 3);
+        let gain = tensor(vec![0.1, 0.1, -0.2, 3.0], 1);
+        let turned: Vec<f32> =
+            turns_to_world(rotations, gain, tensor(yaws, 1)).into_data().try_to_vec().unwrap();
+        let z = [0.5 + 2.0, 0.5 + 2.0, 0.5 - 8.0, 0.5];
+        for (p, t) in turned.chunks(3).enumerate() {
+            assert!((t[0] - 1.0).abs() < 1e-6 && (t[1] + 2.0).abs() < 1e-6, "{turned:?}");
+            assert!((t[2] - z[p]).abs() < 1e-5, "point {p}: {t:?} vs z {}", z[p]);
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! What a model folder's `config.json` holds: the network and the preprocessing it was trained with
 //! (the workspace bounds and the down-sampling), checked field by field.
 
-use crate::data::PointSampling;
+use crate::data::{DenseTurn, PointSampling};
 use crate::geometry::SceneBounds;
 use crate::model::{ModelError, SgrV2Config};
 use serde::{Deserialize, Serialize};
@@ -32,6 +32,9 @@ pub struct PolicyConfig {
     /// How the cropped cloud is down-sampled.
     #[serde(default)]
     pub sampling: PointSampling,
+    /// What a dense policy's turn is (model folders written before it read as the paper's step).
+    #[serde(default)]
+    pub dense_turn: DenseTurn,
 }
 
 impl PolicyConfig {
@@ -87,7 +90,8 @@ impl PolicyConfig {
         // The authors keep 4800 by FPS for 4096 points; other sizes keep the same ratio.
         let points = network.num_points;
         let sampling = PointSampling { points, fps_points: points * 4800 / 4096, seed: Some(0) };
-        Self { control: Control::Keyframe, network, bounds: SceneBounds::RLBENCH, sampling }
+        let (control, bounds) = (Control::Keyframe, SceneBounds::RLBENCH);
+        Self { control, network, bounds, sampling, dense_turn: DenseTurn::Step }
     }
 
     /// A dense-control policy of `network` (its points set to the paper's 1,200), with the

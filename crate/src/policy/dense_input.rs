@@ -4,21 +4,28 @@
 //! position relative to the gripper.
 
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
-use crate::data::{DataError, Observation, PointSampling};
+use crate::data::{DataError, DenseTurn, Observation, PointSampling};
 use crate::geometry::bounds::TABLE_TOP;
 use crate::geometry::{Pose, SceneBounds};
 
 /// Points a dense policy sees (the paper's 1,200).
 pub const DENSE_POINTS: usize = 1200;
 
-/// The unit of the rotation the dense network predicts (radians): one degree.
+/// The unit of the rotation the dense network predicts (radians): one degree for a step's turn, ten
+/// for the turn left to a keyframe.
 // NOTE: the paper leaves the unit open. In units of the 15-degree step limit the demonstrations'
 // turns (0.5 degrees a frame on average) gave targets of about 0.03, a squared error of 1e-3
 // beside a total loss near 1, which the trained networks ignored (offline error 0.487 degrees a
 // frame with 5 and with 50 demonstrations, the demonstrations' own mean turn). In degrees the term
 // is about 0.4 and the network is pushed to turn; on pick_and_lift that alone did not make the
-// cube's yaw read (README, "Dense control").
-pub const ROTATION_UNIT_RADIANS: f64 = std::f64::consts::PI / 180.0;
+// cube's yaw read (README, "Dense control"). The turn left to a keyframe is up to 45 degrees on the
+// cube tasks: in tens of degrees its targets are of order 1, as the other terms'.
+pub fn rotation_unit_radians(turn: DenseTurn) -> f64 {
+    match turn {
+        DenseTurn::Step => 1f64.to_radians(),
+        DenseTurn::ToKeyframe => 10f64.to_radians(),
+    }
+}
 
 /// How far above the table top a dense policy's cloud starts (metres): the table is cropped away,
 /// what lies on it (a target square 2 mm thick) stays.
@@ -35,6 +42,14 @@ pub fn dense_bounds() -> SceneBounds {
     bounds.min[2] = TABLE_TOP + DENSE_FLOOR_ABOVE_TABLE;
     bounds
 }
+
+/// Where a dense policy's cloud starts in x when it leaves the robot's base out (metres): in front
+/// of the suite robot's shoulder column (a cylinder of 7 cm radius at x = -0.32, `sim::robot`).
+// NOTE: a fixed vertical cylinder's normals, turned into the gripper's frame, read as a compass of
+// the gripper's yaw. pick_and_lift's policy with the yaw frame put 80-99 % of its rotation weight
+// on points 15 cm or more from the tip, the heaviest on the column's front (x -0.30 to -0.25), and
+// 0.1 % on the cube; cropped here, 84-88 % went to the cube (docs/studies/rotation.md, section 26).
+pub const DENSE_MIN_X_WITHOUT_BASE: f64 = -0.24;
 
 /// Normalized units per metre in the end-effector frame.
 // NOTE: the paper does not say how the end-effector frame is scaled; the keyframe cloud's scale (the

@@ -5,7 +5,7 @@
 //! WebGPU in the browser requires) and the synchronous call drives it to its end ([`read_sync`]).
 
 use super::config::{Control, PolicyConfig};
-use super::dense_input::{ROTATION_UNIT_RADIANS, dense_points, from_end_effector};
+use super::dense_input::{dense_points, from_end_effector, rotation_unit_radians};
 use super::predict::read_sync;
 use super::prediction::PolicyError;
 use crate::data::{
@@ -106,11 +106,12 @@ impl DensePolicy {
         let rotation = floats(out.rotation).await?;
         let open = floats(out.open_probs).await?;
         let point_weights = floats(out.weights_direction).await?;
+        let unit = rotation_unit_radians(config.dense_turn);
         let length = direction.iter().map(|c| c * c).sum::<f32>().sqrt().max(1e-9) as f64;
         let metres = magnitude.min(1.0) * MAX_STEP_METRES;
         let action = DeltaAction {
             translation: std::array::from_fn(|i| direction[i] as f64 / length * metres),
-            rotation: std::array::from_fn(|i| rotation[i] as f64 * ROTATION_UNIT_RADIANS),
+            rotation: std::array::from_fn(|i| rotation[i] as f64 * unit),
             gripper_open: open[1] > 0.5,
         }
         .clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);

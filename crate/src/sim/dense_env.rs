@@ -77,18 +77,25 @@ impl DenseEnv {
         obs
     }
 
-    /// Executes one action (shortened to [`MAX_STEP_METRES`] and [`MAX_STEP_RADIANS`]). A motion that
-    /// meets an obstacle slides along it where it met it from above and stops where it cannot; one
-    /// that leaves the workspace is not made. `blocked` says what it met, and the episode goes on;
-    /// the gripper opens or closes either way.
+    /// Executes one action (shortened to [`MAX_STEP_METRES`] and [`MAX_STEP_RADIANS`]): the gripper
+    /// opens or closes first, then moves. A motion that meets an obstacle slides along it where it
+    /// met it from above and stops where it cannot; one that leaves the workspace is not made.
+    /// `blocked` says what it met, and the episode goes on.
+    // NOTE: the gripper acts before the arm, as a controller that waits for its gripper does. The
+    // experts never move while they open or close (that frame pair is still), so their replays are
+    // the same either way; a policy, which does not see whether it has closed yet (no
+    // proprioception), blends the still close with the lift after it. Moving first, the
+    // pick_and_lift and stack_blocks policies with the yaw frame rose 1.3-1.7 cm (medians) in the
+    // step that closed (seeds 100000-100049), and a grasp needs the tip within 5 mm of the cube's centre height
+    // (`sim::motion::actuate`; docs/studies/rotation.md, section 26).
     pub fn step(&mut self, action: &DeltaAction) -> StepResult {
         if let Some(last) = self.last.as_ref().filter(|l| l.done) {
             return last.clone();
         }
         self.steps += 1;
         let action = action.clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);
-        let blocked = self.move_by(&action).err().map(|b| b.to_string());
         actuate(&mut self.scene, action.gripper_open);
+        let blocked = self.move_by(&action).err().map(|b| b.to_string());
         let success = self.task.success(&self.scene);
         let result = StepResult {
             success,
@@ -133,8 +140,30 @@ impl DenseEnv {
 mod tests {
     use super::*;
     use crate::data::dense_actions;
-    use crate::sim::all_tasks;
     use crate::sim::demo::record_demonstration;
+    use crate::sim::{all_tasks, task_by_name};
+
+    #[test]
+    fn a_step_that_closes_and_lifts_grasps_first() {
+        let task = task_by_name("pick_and_lift").unwrap();
+        let demo = record_demonstration(task, 4, false).unwrap();
+        let actions = dense_actions(&demo.episode);
+        let close = actions.iter().position(|a| !a.gripper_open).unwrap();
+        assert!(!actions[close].moves(), "the expert closes standing still");
+        let mut env = DenseEnv::new(task, 4, Palette::Training);
+        for action in &actions[..close] {
+            env.step(action);
+        }
+        let block = env.scene().find("block").unwrap();
+        let before = env.scene().object_pose(block).position[2];
+        // The close and the lift after it in one step.
+        let both = DeltaAction { gripper_open: false, ..actions[close + 1] };
+        assert!(both.moves());
+        let r = env.step(&both);
+        assert_eq!((r.blocked, env.scene().held_object()), (None, Some(block)));
+        let after = env.scene().object_pose(block).position[2];
+        assert!(after - before > 0.01, "the block rose {} m", after - before);
+    }
 
     #[test]
     fn replaying_a_demonstration_s_actions_does_the_task_on_its_path_within_half_the_limit() {

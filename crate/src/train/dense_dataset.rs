@@ -5,10 +5,10 @@
 
 use super::dense_loss::DenseTarget;
 use crate::data::{
-    DENSE_CAMERAS, DataError, Episode, MAX_STEP_METRES, PointSampling, dense_actions,
+    DENSE_CAMERAS, DataError, DenseTurn, Episode, MAX_STEP_METRES, PointSampling, dense_labels,
 };
 use crate::geometry::SceneBounds;
-use crate::policy::dense_input::{ROTATION_UNIT_RADIANS, dense_points};
+use crate::policy::dense_input::{dense_points, rotation_unit_radians};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -34,14 +34,15 @@ pub struct DenseTrainingSet {
 }
 
 impl DenseTrainingSet {
-    /// Every frame pair of `episodes`.
-    pub fn new(episodes: Vec<Episode>, bounds: SceneBounds) -> Self {
+    /// Every frame pair of `episodes`, the turn labelled as `turn` says.
+    pub fn new(episodes: Vec<Episode>, bounds: SceneBounds, turn: DenseTurn) -> Self {
+        let radians = rotation_unit_radians(turn);
         let samples = episodes
             .iter()
             .enumerate()
             .flat_map(|(e, episode)| {
-                dense_actions(episode).into_iter().enumerate().map(move |(f, action)| {
-                    (e, f, DenseTarget::new(&action, MAX_STEP_METRES, ROTATION_UNIT_RADIANS))
+                dense_labels(episode, turn).into_iter().enumerate().map(move |(f, action)| {
+                    (e, f, DenseTarget::new(&action, MAX_STEP_METRES, radians))
                 })
             })
             .collect();

@@ -195,6 +195,7 @@ pub fn train_dense(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::data::DenseTurn;
     use crate::geometry::SceneBounds;
     use crate::model::SgrV2Config;
     use crate::policy::PolicyConfig;
@@ -212,7 +213,7 @@ mod tests {
     fn set() -> DenseTrainingSet {
         let task = task_by_name("reach_target").unwrap();
         let episode = demonstrate(task, 0).unwrap().episode;
-        DenseTrainingSet::new(vec![episode], SceneBounds::RLBENCH)
+        DenseTrainingSet::new(vec![episode], SceneBounds::RLBENCH, DenseTurn::Step)
     }
 
     fn scratch(name: &str) -> std::path::PathBuf {

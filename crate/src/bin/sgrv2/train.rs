@@ -129,6 +129,15 @@ pub struct Args {
     /// (`sim::detours`), so that they show corrections.
     #[arg(long)]
     pub(crate) detours: bool,
+    /// Dense control: the turn each frame is labelled with is the one left to the next keyframe's
+    /// orientation, of which a step takes at most 15 degrees (`data::DenseTurn`; not the paper's,
+    /// whose label is the turn to the next frame).
+    #[arg(long)]
+    turn_to_keyframe: bool,
+    /// Dense control: leave the robot's base out of the cloud (it starts at x =
+    /// `policy::dense_input::DENSE_MIN_X_WITHOUT_BASE`).
+    #[arg(long)]
+    crop_robot_base: bool,
     /// Each point's surface normal as an input beside its colour, encoded `raw` or `harmonics`
     /// (the 2nd and 4th harmonics of its azimuth besides; `point_normals`, not the authors').
     #[arg(long, value_parser = parse_normals)]
@@ -226,6 +235,8 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         no_demo_augmentation: false,
         keep_table: false,
         detours: false,
+        turn_to_keyframe: false,
+        crop_robot_base: false,
         normals: None,
         yaw_frame: None,
         offset_frame: false,
@@ -376,8 +387,18 @@ pub const SHIPPED_DENSE_DEMOS: u64 = 20;
 pub fn shipped_dense_steps(task: &str) -> usize {
     match task {
         "reach_target" => 2000,
+        "pick_and_lift" => 4000,
         _ => 3000,
     }
+}
+
+/// Demonstrations of a suite task's shipped dense model: [`SHIPPED_DENSE_DEMOS`], 50 for
+/// pick_and_lift.
+// NOTE: pick_and_lift with the yaw frame and the robot's base cropped, on seeds 100000-100049: 8 %
+// from 20 demonstrations at 3,000 steps (the yaw read, the tip 3.2 cm from the cube at the close),
+// 48 % from 50 at 4,000 (1.2 cm; docs/studies/rotation.md, section 26).
+pub fn shipped_dense_demos(task: &str) -> u64 {
+    if task == "pick_and_lift" { 50 } else { SHIPPED_DENSE_DEMOS }
 }
 
 /// The settings of the shipped dense models (`models/<task>_dense/`): [`shipped_base`] (none of the
@@ -389,14 +410,28 @@ pub fn shipped_dense_steps(task: &str) -> usize {
 // push_button, cropping the table took the model from 15 to 30 of 50 (README, dense control).
 pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_dense_steps(task);
+    let yaw_frame = shipped_dense_yaw_frame(task);
     Args {
         control: ControlArg::Dense,
-        demos: SHIPPED_DENSE_DEMOS,
+        demos: shipped_dense_demos(task),
         steps: Some(steps),
         checkpoint_every: Some(steps / 25),
         keep_table: task == "reach_target",
+        crop_robot_base: task == "pick_and_lift",
+        normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
+        yaw_frame,
         ..shipped_base(task, out, resume, backend)
     }
+}
+
+/// The yaw frame's period of a shipped dense model (with the normals' harmonics): the cubes' 90
+/// degrees for stack_blocks and pick_and_lift (whose cloud also leaves the robot's base out).
+// NOTE: 20 demonstrations, 3,000 steps, on seeds 100000-100049: stack_blocks' turn made at the
+// close against the one needed correlates +0.73 with the frame (96 % of the rotation weight on the
+// red cube), and the closed loop is 22 %; pick_and_lift's weight went to the robot's base until it
+// was cropped (docs/studies/rotation.md, section 26).
+pub fn shipped_dense_yaw_frame(task: &str) -> Option<f64> {
+    matches!(task, "stack_blocks" | "pick_and_lift").then_some(90.0)
 }
 
 impl Args {
@@ -489,6 +524,8 @@ impl Args {
             ("no-demo-augmentation", self.no_demo_augmentation),
             ("keep-table", self.keep_table),
             ("detours", self.detours),
+            ("turn-to-keyframe", self.turn_to_keyframe),
+            ("crop-robot-base", self.crop_robot_base),
             ("offset-frame", self.offset_frame),
             ("whole-demo-in-bounds", self.whole_demo_in_bounds),
             ("resume", self.resume),
@@ -549,8 +586,11 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
             "--keep-table is a dense-control option (keyframe control always sees the table)"
         );
     }
-    if args.detours {
-        anyhow::bail!("--detours is a dense-control option (keyframe samples skip the motions)");
+    if args.detours || args.turn_to_keyframe || args.crop_robot_base {
+        anyhow::bail!(
+            "--detours, --turn-to-keyframe and --crop-robot-base are dense-control options \
+             (keyframe samples skip the motions and see the whole workspace)"
+        );
     }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
     config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
@@ -631,6 +671,12 @@ fn dense_train_config(
     }
     if args.keep_table {
         policy.bounds = sgrv2::geometry::SceneBounds::RLBENCH;
+    }
+    if args.turn_to_keyframe {
+        policy.dense_turn = sgrv2::data::DenseTurn::ToKeyframe;
+    }
+    if args.crop_robot_base {
+        policy.bounds.min[0] = sgrv2::policy::dense_input::DENSE_MIN_X_WITHOUT_BASE;
     }
     let mut config = TrainConfig::dense_paper(policy);
     config.dense = args.ablation != Ablation::NoDense;
@@ -859,8 +905,11 @@ mod tests {
         assert!(reach.argv().contains(&"--keep-table".to_string()), "{:?}", reach.argv());
         let config = train_config(&reach).expect("a dense configuration");
         assert_eq!(config.policy.bounds, sgrv2::geometry::SceneBounds::RLBENCH);
-        // No keyframe model's frames, points or augmentation leak into a task's dense recipe: its
-        // command line has the dense recipe's flags only, and it builds.
+        let stack = shipped_dense("stack_blocks", "runs/s".into(), false, BackendArg::default());
+        let config = train_config(&stack).expect("a dense configuration");
+        assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
+        // No keyframe model's points or augmentation leak into a task's dense recipe: its command
+        // line has the dense recipe's flags only, and it builds.
         let dense_flags = [
             "--control",
             "--task",
@@ -873,6 +922,9 @@ mod tests {
             "--seed",
             "--out",
             "--keep-table",
+            "--normals",
+            "--yaw-frame",
+            "--crop-robot-base",
         ];
         for task in sgrv2::sim::all_tasks() {
             let args = shipped_dense(task.name(), "runs/d".into(), false, BackendArg::default());

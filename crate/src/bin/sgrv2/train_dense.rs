@@ -35,7 +35,7 @@ pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
         args.demo_seed,
         args.detours,
     )?;
-    let set = DenseTrainingSet::new(episodes, config.policy.bounds);
+    let set = DenseTrainingSet::new(episodes, config.policy.bounds, config.policy.dense_turn);
     let device = burn::prelude::Device::flex();
     eprintln!(
         "training dense {} ({} parameters) on {} frame pairs of {} demonstrations: {} steps of batch {}",
