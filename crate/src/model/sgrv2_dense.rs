@@ -70,7 +70,7 @@ impl SgrV2Config {
                 self.head_channels,
                 self.ablation.absolute_position || no_decoder,
                 self.ablation.uniform_weights,
-                self.point_yaw_frame_degrees.is_some(),
+                self.point_yaw_frame_degrees.is_some() && !no_decoder,
                 device,
             ),
             config: self.clone(),
@@ -96,7 +96,9 @@ impl SgrV2Dense {
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
         let features = point_features(vec![rgb], self.normals(), input, &mut trace); // [B, 64 (+ 32), N]
         let (head, xyz) = self.point_network.forward(features, None, input, &mut trace);
-        self.heads.forward(head.swap_dims(1, 2), xyz, input.frame_yaws.clone())
+        // With no decoder the one prediction has no point, so no frame of its own.
+        let frame_yaws = self.point_network.decoder.as_ref().and(input.frame_yaws.clone());
+        self.heads.forward(head.swap_dims(1, 2), xyz, frame_yaws)
     }
 
     /// Trainable parameters (BatchNorm's running statistics not counted).
@@ -191,5 +193,10 @@ mod tests {
             let moved = (f[2] - u[2]).abs() > 1e-6;
             assert_eq!(moved, i % 3 == 0, "point {i}: {} vs {}", f[2], u[2]);
         }
+        // The no-decoder ablation's one prediction has no point and no frame.
+        config.ablation.no_decoder = true;
+        let global = config.init_dense(&device).unwrap();
+        let input = NetworkInput::from_arrays(&config, &arrays, &device).unwrap();
+        assert_eq!(global.forward(&input).point_rotations.dims(), [1, 1, 3]);
     }
 }
