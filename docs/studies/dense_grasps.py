@@ -9,17 +9,15 @@ should take, the turn it had made by then against the turn the object needed, an
 
 The turn made is the gripper's yaw at the close less its yaw at the first step; the turn needed is
 the object's yaw less that first yaw, folded by `--period` (90 for a cube: the expert grasps it at
-any of its faces). The yaw error is their difference, folded. Only the standard library is used.
+any of its faces). The yaw error is their difference, folded. Only the standard library and
+`grasp_errors.py` beside it are used.
 """
 import argparse
 import json
 import statistics
 from collections import defaultdict
 
-
-def folded(a, period):
-    """`a` folded into [-period / 2, period / 2)."""
-    return (a + period / 2.0) % period - period / 2.0
+from grasp_errors import folded
 
 
 def correlation(xs, ys):

@@ -117,12 +117,18 @@ mod tests {
         t.into_data().try_to_vec::<f32>().unwrap()
     }
 
-    #[test]
-    fn a_shifted_cloud_shifts_every_target_and_turns_the_direction_towards_it() {
+    /// The flex device seeded with `seed`, and `tiny` on 256 points.
+    fn small(seed: u64) -> (Device, SgrV2Config) {
         let device = Device::flex();
-        device.seed(5);
+        device.seed(seed);
         let mut config = SgrV2Config::tiny();
         config.num_points = 256;
+        (device, config)
+    }
+
+    #[test]
+    fn a_shifted_cloud_shifts_every_target_and_turns_the_direction_towards_it() {
+        let (device, config) = small(5);
         let network = config.init_dense(&device).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let n = config.num_points;
@@ -166,10 +172,7 @@ mod tests {
     #[test]
     fn a_turn_frame_moves_the_turn_about_the_axis_at_the_points_with_a_frame_alone() {
         use crate::model::point_features::NormalEncoding;
-        let device = Device::flex();
-        device.seed(6);
-        let mut config = SgrV2Config::tiny();
-        config.num_points = 256;
+        let (device, mut config) = small(6);
         config.point_normals = Some(NormalEncoding::Harmonics);
         config.point_yaw_frame_degrees = Some(90.0);
         let network = config.init_dense(&device).unwrap();

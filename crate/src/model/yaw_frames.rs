@@ -68,10 +68,8 @@ pub fn frame_yaws(normal: &[f32], period_degrees: f64) -> Vec<f32> {
 /// # Shapes
 /// `rotations: [B, N, 3]`, `gain: [B, N, 1]`, `yaws: [B, N, 1]` -> `[B, N, 3]`.
 pub fn turns_to_world(rotations: Tensor<3>, gain: Tensor<3>, yaws: Tensor<3>) -> Tensor<3> {
-    let [b, n, _] = rotations.dims();
     let xy = rotations.clone().narrow(2, 0, 2);
     let z = rotations.narrow(2, 2, 1) + gain * yaws;
-    debug_assert_eq!(z.dims(), [b, n, 1]);
     Tensor::cat(vec![xy, z], 2)
 }
 
