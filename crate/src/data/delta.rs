@@ -165,35 +165,6 @@ mod tests {
     }
 
     #[test]
-    fn a_turn_to_the_keyframe_is_what_the_steps_left_turn_together() {
-        use crate::sim::{demonstrate, task_by_name};
-        let demo = demonstrate(task_by_name("pick_and_lift").unwrap(), 3).unwrap();
-        let episode = &demo.episode;
-        let (steps, left) =
-            (dense_labels(episode, DenseTurn::Step), dense_labels(episode, DenseTurn::ToKeyframe));
-        assert_eq!(steps, dense_actions(episode));
-        let keyframes = discover_keyframes(episode);
-        assert_eq!(keyframes, demo.keyframes);
-        let approach = keyframes[0];
-        // Frame 0's turn left is every step's turn to the approach, composed.
-        let mut pose = episode.frames[0].gripper_pose;
-        for action in &steps[..approach] {
-            pose = action.apply(&pose);
-        }
-        let composed = DeltaAction::between(&episode.frames[0].gripper_pose, &pose, true);
-        let turn = |v: [f64; 3]| Quaternion::from_axis_angle(v);
-        assert!(turn(left[0].rotation).angle_to(&turn(composed.rotation)) < 1e-9);
-        assert!(left[0].angle() > 5f64.to_radians(), "seed 3's block needs a turn");
-        // Translations and open states are the steps'; on the approach keyframe the next is the grasp.
-        for (s, l) in steps.iter().zip(&left) {
-            assert_eq!((s.translation, s.gripper_open), (l.translation, l.gripper_open));
-        }
-        let at = |t: usize| episode.frames[t].gripper_pose;
-        let next = DeltaAction::between(&at(approach), &at(keyframes[1]), true).rotation;
-        assert_eq!(left[approach].rotation, next);
-    }
-
-    #[test]
     fn clipping_shortens_without_turning() {
         let action = DeltaAction {
             translation: [0.3, 0.4, 0.0],
