@@ -6,7 +6,7 @@
 
 use super::activation::Activation;
 use super::dense::DenseBlock;
-use super::yaw_frames::turns_to_world;
+use super::yaw_frames::{offsets_to_world, turns_to_world};
 use burn::prelude::*;
 use burn::tensor::activation::softmax;
 
@@ -134,19 +134,25 @@ impl DenseHeads {
         softmax(second.forward(first.forward(stem)), 1).reshape([b, n])
     }
 
-    /// `frame_yaws`: each point's frame yaw, read with `turn_frame` (which needs it).
+    /// `frame_yaws`: each point's frame yaw, read with `turn_frame` (which needs it);
+    /// `offset_frames`: the cosine and sine of each point's offset frame, whose horizontal offset
+    /// is turned by it into the end-effector frame (`offsets_to_world`) where given.
     ///
     /// # Shapes
     /// `features: [B, N, C]`, `xyz: [B, N, 3]` (end-effector frame, normalized), `frame_yaws:
-    /// [B, N, 1]` (degrees) -> [`DenseOutput`].
+    /// [B, N, 1]` (degrees), `offset_frames: [B, N, 2]` -> [`DenseOutput`].
     pub fn forward(
         &self,
         features: Tensor<3>,
         xyz: Tensor<3>,
         frame_yaws: Option<Tensor<3>>,
+        offset_frames: Option<Tensor<3>>,
     ) -> DenseOutput {
         let trans_stem = self.f_trans_stem.forward(features.clone()); // [B, N, C]
-        let offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
+        let mut offset = self.f_trans2.forward(self.f_trans1.forward(trans_stem.clone())); // [B, N, 3]
+        if let Some(turns) = offset_frames {
+            offset = offsets_to_world(offset, turns);
+        }
         let point_targets = if self.absolute_position { offset } else { offset + xyz };
         let length = point_targets.clone().square().sum_dim(2).sqrt(); // [B, N, 1]
         let point_directions = point_targets.clone() / (length + DIRECTION_EPSILON); // [B, N, 3]

@@ -44,13 +44,6 @@ impl SgrV2Config {
                 reason: "dense control has no semantic branch yet".into(),
             });
         }
-        if self.offset_frame() {
-            return Err(ModelError::Config {
-                field: "point_offset_frame".into(),
-                value: "true".into(),
-                reason: "built for the keyframe heads' offsets only".into(),
-            });
-        }
         self.validate()?;
         let backbone = &self.backbone;
         let channels = backbone.stage_channels();
@@ -89,16 +82,18 @@ impl SgrV2Dense {
     /// # Shapes
     /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]`,
     /// `input.normal: [B, N, 3]` (with `point_normals`; each point's turn in its yaw frame with
-    /// `point_yaw_frame_degrees`) -> [`DenseOutput`] with `N` points (1 with
-    /// no decoder).
+    /// `point_yaw_frame_degrees`; its offset frame with `point_offset_frame`) -> [`DenseOutput`]
+    /// with `N` points (1 with no decoder).
     pub fn forward(&self, input: &NetworkInput) -> DenseOutput {
         let mut trace = Trace::off();
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
         let features = point_features(vec![rgb], self.normals(), input, &mut trace); // [B, 64 (+ 32), N]
         let (head, xyz) = self.point_network.forward(features, None, input, &mut trace);
         // With no decoder the one prediction has no point, so no frame of its own.
-        let frame_yaws = self.point_network.decoder.as_ref().and(input.frame_yaws.clone());
-        self.heads.forward(head.swap_dims(1, 2), xyz, frame_yaws)
+        let decoder = self.point_network.decoder.as_ref();
+        let frame_yaws = decoder.and(input.frame_yaws.clone());
+        let offset_frames = decoder.and(input.offset_frames.clone());
+        self.heads.forward(head.swap_dims(1, 2), xyz, frame_yaws, offset_frames)
     }
 
     /// Trainable parameters (BatchNorm's running statistics not counted).
@@ -201,5 +196,42 @@ mod tests {
         let global = config.init_dense(&device).unwrap();
         let input = NetworkInput::from_arrays(&config, &arrays, &device).unwrap();
         assert_eq!(global.forward(&input).point_rotations.dims(), [1, 1, 3]);
+    }
+
+    #[test]
+    fn an_offset_frame_turns_the_horizontal_offset_of_the_points_with_a_frame_alone() {
+        use crate::model::point_features::NormalEncoding;
+        let (device, mut config) = small(7);
+        config.point_normals = Some(NormalEncoding::Harmonics);
+        config.point_offset_frame = Some(true);
+        let network = config.init_dense(&device).unwrap();
+        let n = config.num_points;
+        let xyz: Vec<f32> = (0..3 * n).map(|i| (i * 53 % 97) as f32 / 97.0 - 0.5).collect();
+        let rgb = vec![0.2f32; 3 * n];
+        // Every fourth point on a vertical face looking along (2 i degrees), the rest level.
+        let azimuth = |i: usize| (2.0 * i as f32).to_radians();
+        let normal: Vec<f32> = (0..n)
+            .flat_map(|i| {
+                let (s, c) = azimuth(i).sin_cos();
+                if i % 4 == 0 { [c, s, 0.0] } else { [0.0, 0.0, 1.0] }
+            })
+            .collect();
+        let arrays = BatchArrays::cloud(&xyz, &rgb, Some(&normal), &[0.0; 4]);
+        let mut input = NetworkInput::from_arrays(&config, &arrays, &device).unwrap();
+        let framed = values(network.forward(&input).point_targets);
+        let no_turn: Vec<f32> = (0..n).flat_map(|_| [1.0f32, 0.0]).collect();
+        input.offset_frames = Some(Tensor::from_data(TensorData::new(no_turn, [1, n, 2]), &device));
+        let unframed = values(network.forward(&input).point_targets);
+        let mut turned = 0;
+        for i in 0..n {
+            let at = |t: &[f32], k: usize| t[3 * i + k] - xyz[3 * i + k];
+            let (u, f) = ([at(&unframed, 0), at(&unframed, 1)], [at(&framed, 0), at(&framed, 1)]);
+            let (s, c) = if i % 4 == 0 { azimuth(i).sin_cos() } else { (0.0, 1.0) };
+            let expected = [c * u[0] - s * u[1], s * u[0] + c * u[1]];
+            assert!((0..2).all(|k| (f[k] - expected[k]).abs() < 1e-5), "point {i}: {f:?}");
+            assert!((at(&framed, 2) - at(&unframed, 2)).abs() < 1e-6, "point {i}'s height moved");
+            turned += usize::from((0..2).any(|k| (f[k] - u[k]).abs() > 1e-4));
+        }
+        assert!(turned > n / 8, "only {turned} offsets turned");
     }
 }

@@ -166,6 +166,38 @@ mod tests {
     }
 
     #[test]
+    fn a_held_cube_lowered_too_far_stops_on_the_one_below() {
+        let task = task_by_name("stack_blocks").unwrap();
+        let demo = record_demonstration(task, 2, false).unwrap();
+        let actions = dense_actions(&demo.episode);
+        let grasp = actions.iter().position(|a| !a.gripper_open).unwrap();
+        let place = grasp + actions[grasp..].iter().position(|a| a.gripper_open).unwrap();
+        let mut env = DenseEnv::new(task, 2, Palette::Training);
+        for action in &actions[..place] {
+            env.step(action);
+        }
+        let (red, blue) =
+            (env.scene().find("red_block").unwrap(), env.scene().find("blue_block").unwrap());
+        assert_eq!(env.scene().held_object(), Some(red));
+        // 3 cm further down (the gripper points down: its +z), still closed.
+        let down =
+            DeltaAction { translation: [0.0, 0.0, 0.03], rotation: [0.0; 3], gripper_open: false };
+        let r = env.step(&down);
+        assert_eq!(
+            r.blocked.as_deref(),
+            Some("the held `red_block` would press into `blue_block`")
+        );
+        let (r_box, b_box) = (env.scene().object_box(red), env.scene().object_box(blue));
+        let gap = (r_box.centre.z - r_box.half[2]) - (b_box.centre.z + b_box.half[2]);
+        assert!(
+            gap > -0.001 && gap < 0.01,
+            "the red cube's bottom is {gap} m above the blue's top"
+        );
+        let open = DeltaAction { gripper_open: true, ..down };
+        assert!(env.step(&DeltaAction { translation: [0.0; 3], ..open }).success);
+    }
+
+    #[test]
     fn replaying_a_demonstration_s_actions_does_the_task_on_its_path_within_half_the_limit() {
         for task in all_tasks() {
             let mut longest = 0;

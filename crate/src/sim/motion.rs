@@ -35,6 +35,8 @@ pub enum Blocked {
     OutOfReach,
     /// The gripper would touch this object.
     Collision(String),
+    /// The object the gripper holds (first) would press into another (second).
+    HeldCollision(String, String),
 }
 
 impl std::fmt::Display for Blocked {
@@ -42,6 +44,9 @@ impl std::fmt::Display for Blocked {
         match self {
             Blocked::OutOfReach => write!(f, "the motion would end outside the workspace"),
             Blocked::Collision(name) => write!(f, "the gripper would hit `{name}`"),
+            Blocked::HeldCollision(held, name) => {
+                write!(f, "the held `{held}` would press into `{name}`")
+            }
         }
     }
 }
@@ -104,6 +109,16 @@ pub fn advance(scene: &mut Scene, pose: Pose, contact: Contact) -> Result<(), Bl
     };
     if contact != Contact::Ignored {
         let hand = gripper_boxes(&moved);
+        // NOTE: a held object is checked too (it was carried through others before): it may leave
+        // a contact it starts in (a cube lifted off the table) but not press into a new one, so a
+        // cube lowered onto another stops on it, as it would under physics.
+        let carried = match scene.held {
+            Some(Held::Object { index, relative }) => {
+                let shape = &scene.objects[index].shape;
+                Some((index, scene.object_box(index), shape.bounding_box(&pose.compose(&relative))))
+            }
+            _ => None,
+        };
         for i in 0..scene.objects.len() {
             let o = &scene.objects[i];
             let gives_way = contact == Contact::Yielding
@@ -118,6 +133,15 @@ pub fn advance(scene: &mut Scene, pose: Pose, contact: Contact) -> Result<(), Bl
             let b = scene.object_box(i);
             if hand.iter().any(|h| h.overlaps(&b, CONTACT_MARGIN)) {
                 return Err(Blocked::Collision(o.name.clone()));
+            }
+            if let Some((index, before, after)) = &carried
+                && after.overlaps(&b, CONTACT_MARGIN)
+                && !before.overlaps(&b, CONTACT_MARGIN)
+            {
+                return Err(Blocked::HeldCollision(
+                    scene.objects[*index].name.clone(),
+                    o.name.clone(),
+                ));
             }
         }
     }
