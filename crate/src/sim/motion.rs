@@ -98,7 +98,8 @@ impl Contact {
 }
 
 /// Moves the gripper to `pose` in one substep, applying the interactions; fails (leaving the scene
-/// as it was) when the gripper would touch an obstacle that `contact` does not let it pass.
+/// as it was) when the gripper, or the object it holds, would touch an obstacle that `contact` does
+/// not let it pass.
 pub fn advance(scene: &mut Scene, pose: Pose, contact: Contact) -> Result<(), Blocked> {
     let previous = scene.gripper.pose;
     let mut moved = scene.gripper;
