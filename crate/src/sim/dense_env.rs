@@ -143,17 +143,33 @@ mod tests {
     use crate::sim::demo::record_demonstration;
     use crate::sim::{all_tasks, task_by_name};
 
-    #[test]
-    fn a_step_that_closes_and_lifts_grasps_first() {
-        let task = task_by_name("pick_and_lift").unwrap();
-        let demo = record_demonstration(task, 4, false).unwrap();
+    /// The environment of `task` at `seed` after the expert's actions before the one `stop` picks,
+    /// with the expert's actions and that index.
+    fn replayed_until(
+        task: &str,
+        seed: u64,
+        stop: impl Fn(&[DeltaAction]) -> usize,
+    ) -> (DenseEnv, Vec<DeltaAction>, usize) {
+        let task = task_by_name(task).unwrap();
+        let demo = record_demonstration(task, seed, false).unwrap();
         let actions = dense_actions(&demo.episode);
-        let close = actions.iter().position(|a| !a.gripper_open).unwrap();
-        assert!(!actions[close].moves(), "the expert closes standing still");
-        let mut env = DenseEnv::new(task, 4, Palette::Training);
-        for action in &actions[..close] {
+        let until = stop(&actions);
+        let mut env = DenseEnv::new(task, seed, Palette::Training);
+        for action in &actions[..until] {
             env.step(action);
         }
+        (env, actions, until)
+    }
+
+    /// The index of the first action that closes the gripper.
+    fn first_close(actions: &[DeltaAction]) -> usize {
+        actions.iter().position(|a| !a.gripper_open).unwrap()
+    }
+
+    #[test]
+    fn a_step_that_closes_and_lifts_grasps_first() {
+        let (mut env, actions, close) = replayed_until("pick_and_lift", 4, first_close);
+        assert!(!actions[close].moves(), "the expert closes standing still");
         let block = env.scene().find("block").unwrap();
         let before = env.scene().object_pose(block).position[2];
         // The close and the lift after it in one step.
@@ -167,15 +183,10 @@ mod tests {
 
     #[test]
     fn a_held_cube_lowered_too_far_stops_on_the_one_below() {
-        let task = task_by_name("stack_blocks").unwrap();
-        let demo = record_demonstration(task, 2, false).unwrap();
-        let actions = dense_actions(&demo.episode);
-        let grasp = actions.iter().position(|a| !a.gripper_open).unwrap();
-        let place = grasp + actions[grasp..].iter().position(|a| a.gripper_open).unwrap();
-        let mut env = DenseEnv::new(task, 2, Palette::Training);
-        for action in &actions[..place] {
-            env.step(action);
-        }
+        let (mut env, _, _) = replayed_until("stack_blocks", 2, |actions| {
+            let grasp = first_close(actions);
+            grasp + actions[grasp..].iter().position(|a| a.gripper_open).unwrap()
+        });
         let (red, blue) =
             (env.scene().find("red_block").unwrap(), env.scene().find("blue_block").unwrap());
         assert_eq!(env.scene().held_object(), Some(red));
@@ -193,8 +204,8 @@ mod tests {
             gap > -0.001 && gap < 0.01,
             "the red cube's bottom is {gap} m above the blue's top"
         );
-        let open = DeltaAction { gripper_open: true, ..down };
-        assert!(env.step(&DeltaAction { translation: [0.0; 3], ..open }).success);
+        let open = DeltaAction { translation: [0.0; 3], gripper_open: true, ..down };
+        assert!(env.step(&open).success);
     }
 
     #[test]
