@@ -431,6 +431,19 @@ fn train_and_eval_take_dense_control_and_refuse_keyframe_options_for_it() {
     let refused = sgrv2(&[&train[..], &short[..], &["--perturb-yaw", "10"]].concat());
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--perturb-yaw"));
+    // A DAgger round of the model just trained: its rollout's frames join the demonstration's.
+    let round = out_dir.join("dagger");
+    let dagger = ["--dagger", model.to_str().unwrap(), "--dagger-rollouts", "1"];
+    let short_round = [&short[..short.len() - 1], &[round.to_str().unwrap()]].concat();
+    let done = sgrv2(&[&train[..], &short_round[..], &dagger[..]].concat());
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    let data: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(round.join("data.json")).unwrap()).unwrap();
+    assert_eq!(data["dagger"][0]["seeds"], serde_json::json!([300000]), "{data}");
+    assert!(data["dagger"][0]["frames"].as_u64().unwrap() > 0, "{data}");
+    let refused =
+        sgrv2(&[&train[..], &short_round[..], &dagger[..], &["--dagger-beta", "2"]].concat());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--dagger-beta 2"));
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 

@@ -7,6 +7,7 @@
 
 pub mod demo;
 pub mod dense_env;
+pub mod dense_expert;
 pub mod detours;
 pub mod env;
 pub mod motion;
@@ -22,6 +23,7 @@ pub mod tasks;
 
 pub use demo::{DemoError, Demonstration, demonstrate, demonstrate_with_detours};
 pub use dense_env::DenseEnv;
+pub use dense_expert::DenseExpert;
 pub use detours::Detour;
 pub use env::{Env, StepResult};
 pub use palette::Palette;

@@ -5,7 +5,8 @@
 
 use super::dense_loss::DenseTarget;
 use crate::data::{
-    DENSE_CAMERAS, DataError, DenseTurn, Episode, MAX_STEP_METRES, PointSampling, dense_labels,
+    DENSE_CAMERAS, DataError, DeltaAction, DenseTurn, Episode, MAX_STEP_METRES, PointSampling,
+    dense_labels,
 };
 use crate::geometry::SceneBounds;
 use crate::policy::dense_input::{dense_points, rotation_unit_radians};
@@ -47,6 +48,21 @@ impl DenseTrainingSet {
             })
             .collect();
         Self { episodes, samples, bounds }
+    }
+
+    /// Adds the frames of `episode`, each with its action from `actions` (one per frame: a DAgger
+    /// rollout's expert actions, [`super::dagger`]), rather than the motion to the next frame; the
+    /// `k`-th action labels frame `k`, and a frame without one is no sample.
+    pub fn add_labelled(&mut self, episode: Episode, actions: &[DeltaAction], turn: DenseTurn) {
+        let (e, radians) = (self.episodes.len(), rotation_unit_radians(turn));
+        self.samples.extend(
+            actions
+                .iter()
+                .take(episode.frames.len())
+                .enumerate()
+                .map(|(f, action)| (e, f, DenseTarget::new(action, MAX_STEP_METRES, radians))),
+        );
+        self.episodes.push(episode);
     }
 
     /// Number of samples.

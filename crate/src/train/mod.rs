@@ -4,6 +4,7 @@
 
 pub mod augment;
 pub mod config;
+pub mod dagger;
 pub mod dataset;
 pub mod dense_dataset;
 pub mod dense_loss;

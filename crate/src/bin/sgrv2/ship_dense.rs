@@ -1,5 +1,6 @@
 //! `sgrv2 ship --task T --control dense`: trains a suite task's dense-control model with the shipped
-//! dense settings (or finishes the run already in `runs/T_dense`), evaluates it — closed loop on 50
+//! dense settings (or finishes the run already in `runs/T_dense`; first the DAgger rounds'
+//! runs, `runs/T_dense_round<k>`, where the task has them), evaluates it — closed loop on 50
 //! fresh seeds, the paper's mean over the last 5 checkpoints, offline errors on held-out
 //! demonstrations, the random-action rate on 100 seeds — and writes `models/T_dense/`:
 //! `config.json`, `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
@@ -32,6 +33,35 @@ struct ShippedDenseEval {
     random_action_successes: usize,
 }
 
+/// The card's words for the DAgger rounds in a run's `data.json` (empty without): each round's
+/// rollouts, and the wall time of each round's run in `runs`.
+fn dagger_data(rounds: &serde_json::Value, runs: &Path, task: &str) -> anyhow::Result<String> {
+    let Some(rounds) = rounds.as_array().filter(|r| !r.is_empty()) else {
+        return Ok(String::new());
+    };
+    let mut s = format!(
+        "; and {} DAgger rounds' rollouts labelled by the dense expert (`train::dagger`):",
+        rounds.len()
+    );
+    for (k, round) in rounds.iter().enumerate() {
+        let seeds = round["seeds"].as_array().map_or(&[][..], Vec::as_slice);
+        let (first, last) = (seeds.first(), seeds.last());
+        let log: Vec<DenseStepLog> = read_log(&train::dense_round_run(runs, task, k))?;
+        write!(
+            s,
+            " round {k}'s model (trained {:.0} s) on seeds {}-{} at beta {}, {} of {} succeeded, {} frames;",
+            wall_seconds(log.iter().map(|l| l.seconds)),
+            first.unwrap_or(&serde_json::Value::Null),
+            last.unwrap_or(&serde_json::Value::Null),
+            round["beta"],
+            round["successes"],
+            seeds.len(),
+            round["frames"]
+        )?;
+    }
+    Ok(s.trim_end_matches(';').to_string())
+}
+
 /// The card of a shipped dense model.
 fn card(
     args: &Args,
@@ -61,8 +91,9 @@ fn card(
     writeln!(s, "| | |\n|---|---|")?;
     writeln!(
         s,
-        "| training data | suite demonstrations, seeds 0-{}, every frame pair |",
-        seeds.max(1) - 1
+        "| training data | suite demonstrations, seeds 0-{}, every frame pair{} |",
+        seeds.max(1) - 1,
+        dagger_data(&data["dagger"], &args.runs, task)?
     )?;
     writeln!(
         s,
@@ -133,9 +164,17 @@ fn card(
         s,
         "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task} --control dense\n```\n"
     )?;
+    let runs = Path::new("runs");
+    let rounds: Vec<String> = (0..train::shipped_dense_dagger_rounds(task))
+        .map(|k| {
+            let round = train::shipped_dense_dagger_round(task, runs, k, false, Default::default());
+            format!("`sgrv2 {}`, ", round.argv().join(" "))
+        })
+        .collect();
     writeln!(
         s,
-        "which runs `sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{task}_dense --last 5`.",
+        "which runs {}`sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{task}_dense --last 5`.",
+        rounds.concat(),
         argv.join(" ")
     )?;
     Ok(s)
@@ -145,7 +184,20 @@ fn card(
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let name = format!("{}_dense", args.task);
     let run = args.runs.join(&name);
-    if !run.join("model").join("model.safetensors").is_file() {
+    let trained = |run: &Path| run.join("model").join("model.safetensors").is_file();
+    let rounds = train::shipped_dense_dagger_rounds(&args.task);
+    for k in 0..rounds {
+        let round = train::dense_round_run(&args.runs, &args.task, k);
+        if !trained(&round) {
+            eprintln!("DAgger round {k} of {rounds}: {}", round.display());
+            let resume = round.join("log.jsonl").is_file();
+            let backend = args.backend.clone();
+            train::run(&train::shipped_dense_dagger_round(
+                &args.task, &args.runs, k, resume, backend,
+            ))?;
+        }
+    }
+    if !trained(&run) {
         let resume = run.join("log.jsonl").is_file();
         train::run(&train::shipped_dense(&args.task, run.clone(), resume, args.backend.clone()))?;
     }

@@ -114,7 +114,7 @@ pub struct Args {
     semantic_weights: Option<PathBuf>,
     /// Seed of the weights and the data order.
     #[arg(long, default_value_t = 0)]
-    seed: u64,
+    pub(crate) seed: u64,
     /// Without the SE(3) perturbation and colour drop.
     #[arg(long)]
     no_augmentation: bool,
@@ -129,6 +129,18 @@ pub struct Args {
     /// (`sim::detours`), so that they show corrections.
     #[arg(long)]
     pub(crate) detours: bool,
+    /// Dense control: DAgger, rollouts of this dense model (repeat for more rounds) labelled by the
+    /// dense expert join the demonstrations (`train::dagger`; not the paper's). The k-th model
+    /// rolls out on seeds 300000 + 1000 k onward.
+    #[arg(long, value_name = "MODEL")]
+    pub(crate) dagger: Vec<PathBuf>,
+    /// With `--dagger`: rollouts per model.
+    #[arg(long, default_value_t = 20)]
+    pub(crate) dagger_rollouts: u64,
+    /// With `--dagger`: p, the k-th model's rollouts (k from 1) execute the expert's action instead
+    /// of the model's with probability p^k at each step (the DAgger paper's decay).
+    #[arg(long, default_value_t = 0.5)]
+    pub(crate) dagger_beta: f64,
     /// Dense control: the turn each frame is labelled with is the one left to the next keyframe's
     /// orientation, of which a step takes at most 15 degrees (`data::DenseTurn`; not the paper's,
     /// whose label is the turn to the next frame).
@@ -235,6 +247,9 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         no_demo_augmentation: false,
         keep_table: false,
         detours: false,
+        dagger: Vec::new(),
+        dagger_rollouts: 20,
+        dagger_beta: 0.5,
         turn_to_keyframe: false,
         crop_robot_base: false,
         normals: None,
@@ -409,6 +424,43 @@ pub fn shipped_dense_demos(task: &str) -> u64 {
 // fresh seeds against 50 of 50 with it (offline direction error 10.5 against 3.1 degrees); on
 // push_button, cropping the table took the model from 15 to 30 of 50 (README, dense control).
 pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
+    let runs = out.parent().map(Path::to_path_buf).unwrap_or_default();
+    let dagger = (0..shipped_dense_dagger_rounds(task))
+        .map(|k| dense_round_run(&runs, task, k).join("model"))
+        .collect();
+    Args { dagger, ..shipped_dense_recipe(task, out, resume, backend) }
+}
+
+/// DAgger rounds before a suite task's shipped dense model (`train::dagger`): round 0 is the
+/// recipe on the demonstrations alone, round k adds the rollouts of the rounds before it, and the
+/// shipped model those of all of them.
+// NOTE: not the paper's. pick_and_lift's closed loop after one round: 48 -> 72 % on seeds
+// 100000-100049 and 64 -> 76 % on 777000-777049 (an expert without the yaw's nearest fold);
+// stack_blocks' fell (docs/studies/rotation.md, section 28).
+pub fn shipped_dense_dagger_rounds(task: &str) -> usize {
+    usize::from(task == "pick_and_lift")
+}
+
+/// The run folder of DAgger round `k` of a task's shipped dense model, in `runs`.
+pub fn dense_round_run(runs: &Path, task: &str, k: usize) -> PathBuf {
+    runs.join(format!("{task}_dense_round{k}"))
+}
+
+/// The arguments of DAgger round `k` of a task's shipped dense model in `runs`: the shipped
+/// recipe with the rollouts of rounds 0 to `k - 1`.
+pub fn shipped_dense_dagger_round(
+    task: &str,
+    runs: &Path,
+    k: usize,
+    resume: bool,
+    backend: BackendArg,
+) -> Args {
+    let dagger = (0..k).map(|j| dense_round_run(runs, task, j).join("model")).collect();
+    Args { dagger, ..shipped_dense_recipe(task, dense_round_run(runs, task, k), resume, backend) }
+}
+
+/// The shipped dense recipe without DAgger's rollouts.
+fn shipped_dense_recipe(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
     let steps = shipped_dense_steps(task);
     let yaw_frame = shipped_dense_yaw_frame(task);
     Args {
@@ -512,6 +564,13 @@ impl Args {
         if let Some(encoding) = self.normals {
             flag("normals", encoding.name().into());
         }
+        for model in &self.dagger {
+            flag("dagger", model.display().to_string());
+        }
+        if !self.dagger.is_empty() {
+            flag("dagger-rollouts", self.dagger_rollouts.to_string());
+            flag("dagger-beta", self.dagger_beta.to_string());
+        }
         if self.yaw_label != YawLabel::Expert {
             flag("yaw-label", value_name(&self.yaw_label));
         }
@@ -586,9 +645,9 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
             "--keep-table is a dense-control option (keyframe control always sees the table)"
         );
     }
-    if args.detours || args.turn_to_keyframe || args.crop_robot_base {
+    if args.detours || args.turn_to_keyframe || args.crop_robot_base || !args.dagger.is_empty() {
         anyhow::bail!(
-            "--detours, --turn-to-keyframe and --crop-robot-base are dense-control options \
+            "--detours, --dagger, --turn-to-keyframe and --crop-robot-base are dense-control options \
              (keyframe samples skip the motions and see the whole workspace)"
         );
     }
@@ -908,6 +967,20 @@ mod tests {
         let stack = shipped_dense("stack_blocks", "runs/s".into(), false, BackendArg::default());
         let config = train_config(&stack).expect("a dense configuration");
         assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
+        assert!(stack.dagger.is_empty());
+        // pick_and_lift's model learns from a DAgger round's rollouts too: round 0's model, the
+        // recipe on the demonstrations alone, in a run of its own.
+        let pick = shipped_dense("pick_and_lift", "runs/p".into(), false, BackendArg::default());
+        let round = Path::new("runs/pick_and_lift_dense_round0");
+        assert_eq!(pick.dagger, vec![round.join("model")]);
+        let first = shipped_dense_dagger_round(
+            "pick_and_lift",
+            Path::new("runs"),
+            0,
+            false,
+            Default::default(),
+        );
+        assert_eq!((first.out.as_path(), first.dagger.len()), (round, 0));
         // No keyframe model's points or augmentation leak into a task's dense recipe: its command
         // line has the dense recipe's flags only, and it builds.
         let dense_flags = [
@@ -925,6 +998,9 @@ mod tests {
             "--normals",
             "--yaw-frame",
             "--crop-robot-base",
+            "--dagger",
+            "--dagger-rollouts",
+            "--dagger-beta",
         ];
         for task in sgrv2::sim::all_tasks() {
             let args = shipped_dense(task.name(), "runs/d".into(), false, BackendArg::default());

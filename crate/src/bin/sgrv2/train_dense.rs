@@ -1,10 +1,12 @@
 //! `sgrv2 train --control dense`: a dense-control policy from demonstrations (every frame pair of
-//! the suite's episodes, or of a dataset folder's), with the paper's dense recipe; progress bar,
-//! JSON-lines log, checkpoints, `--resume`, a loss-curve picture, and `<out>/model/`.
+//! the suite's episodes, or of a dataset folder's, and DAgger's labelled rollouts), with the paper's
+//! dense recipe; progress bar, JSON-lines log, checkpoints, `--resume`, a loss-curve picture, and `<out>/model/`.
 
 use super::train::{Args, demonstrations};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use sgrv2::policy::DensePolicy;
+use sgrv2::train::dagger::{DAGGER_SEED_OFFSET, DaggerSettings, collect_rollouts};
 use sgrv2::train::plot::{Series, YAxis, line_chart, smooth};
 use sgrv2::train::{DenseStepLog, DenseTrainingSet, TrainConfig, train_dense};
 
@@ -26,6 +28,65 @@ fn loss_curve(log: &[DenseStepLog], title: &str) -> String {
     line_chart(title, "step", "loss (moving average)", &series, YAxis::Log)
 }
 
+/// The DAgger rounds `--dagger` names: each model's rollouts on its seeds, labelled by the dense
+/// expert, added to `set`; what each round was, for `data.json`.
+fn dagger_rounds(
+    args: &Args,
+    config: &TrainConfig,
+    set: &mut DenseTrainingSet,
+    device: &burn::prelude::Device,
+) -> anyhow::Result<Vec<serde_json::Value>> {
+    if args.dagger.is_empty() {
+        return Ok(Vec::new());
+    }
+    let Some(name) = args.task.as_deref() else {
+        anyhow::bail!("--dagger labels rollouts with a suite task's expert: give --task");
+    };
+    if !(0.0..=1.0).contains(&args.dagger_beta) {
+        anyhow::bail!("--dagger-beta {}: give a probability in [0, 1]", args.dagger_beta);
+    }
+    let task = crate::options::task(name)?;
+    let mut rounds = Vec::with_capacity(args.dagger.len());
+    for (k, dir) in args.dagger.iter().enumerate() {
+        let policy = DensePolicy::load_dir(dir, device)
+            .with_context(|| format!("--dagger {}", dir.display()))?;
+        let first = DAGGER_SEED_OFFSET + 1000 * k as u64;
+        let settings = DaggerSettings {
+            seeds: (first..first + args.dagger_rollouts).collect(),
+            beta: args.dagger_beta.powi(k as i32 + 1),
+            seed: args.seed + k as u64,
+        };
+        let bar = ProgressBar::new(args.dagger_rollouts);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} DAgger rollouts, ETA {eta}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let rollouts = collect_rollouts(&policy, task, &settings, |done, _| {
+            bar.set_position(done as u64);
+        })?;
+        bar.finish_and_clear();
+        let successes = rollouts.iter().filter(|r| r.success).count();
+        let frames: usize = rollouts.iter().map(|r| r.actions.len()).sum();
+        eprintln!(
+            "DAgger round {}: {} rolled out on seeds {first}-{} (beta {}): {successes} of {} \
+             succeeded, {frames} frames labelled by the expert",
+            k + 1,
+            dir.display(),
+            first + args.dagger_rollouts - 1,
+            settings.beta,
+            rollouts.len()
+        );
+        for rollout in rollouts {
+            set.add_labelled(rollout.episode, &rollout.actions, config.policy.dense_turn);
+        }
+        rounds.push(serde_json::json!({
+            "model": dir.display().to_string(), "seeds": settings.seeds, "beta": settings.beta,
+            "successes": successes, "frames": frames,
+        }));
+    }
+    Ok(rounds)
+}
+
 /// Runs `sgrv2 train --control dense` with `config` (from [`super::train::train_config`]).
 pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
     let episodes = demonstrations(
@@ -35,8 +96,9 @@ pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
         args.demo_seed,
         args.detours,
     )?;
-    let set = DenseTrainingSet::new(episodes, config.policy.bounds, config.policy.dense_turn);
+    let mut set = DenseTrainingSet::new(episodes, config.policy.bounds, config.policy.dense_turn);
     let device = burn::prelude::Device::flex();
+    let dagger = dagger_rounds(args, config, &mut set, &device)?;
     eprintln!(
         "training dense {} ({} parameters) on {} frame pairs of {} demonstrations: {} steps of batch {}",
         config.policy.network.name,
@@ -50,7 +112,8 @@ pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
     let data = match (&args.task, &args.data) {
         (Some(task), _) => serde_json::json!({
             "task": task, "demos": args.demos, "detours": args.detours,
-            "demo_seeds": (args.demo_seed..args.demo_seed + args.demos).collect::<Vec<_>>()
+            "demo_seeds": (args.demo_seed..args.demo_seed + args.demos).collect::<Vec<_>>(),
+            "dagger": dagger,
         }),
         (None, Some(dir)) => {
             serde_json::json!({ "data": dir.display().to_string(), "episodes": set.episodes().len() })
