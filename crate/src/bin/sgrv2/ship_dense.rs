@@ -39,9 +39,12 @@ fn dagger_data(rounds: &serde_json::Value, runs: &Path, task: &str) -> anyhow::R
     let Some(rounds) = rounds.as_array().filter(|r| !r.is_empty()) else {
         return Ok(String::new());
     };
+    let rounds_said = match rounds.len() {
+        1 => "a DAgger round".to_string(),
+        n => format!("{n} DAgger rounds"),
+    };
     let mut s = format!(
-        "; and {} DAgger rounds' rollouts labelled by the dense expert (`train::dagger`):",
-        rounds.len()
+        "; and the rollouts of {rounds_said} labelled by the dense expert (`train::dagger`):"
     );
     for (k, round) in rounds.iter().enumerate() {
         let seeds = round["seeds"].as_array().map_or(&[][..], Vec::as_slice);
