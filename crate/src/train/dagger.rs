@@ -1,8 +1,9 @@
 //! DAgger for dense control (Ross et al., 2011; not in the SGRv2 paper): a trained policy drives
 //! the suite's dense closed loop from fresh seeds, the dense expert ([`DenseExpert`]) says at every
 //! state what it would do there, and those (observation, expert action) pairs join the
-//! demonstrations (the turn labelled as the policy learns it, `DenseTurn`). A policy trained on demonstrations alone never sees the states its own errors
-//! lead to (a cube closed on from beside it, a descent off its line); these pairs show the way back.
+//! demonstrations (the turn labelled as the policy learns it, `DenseTurn`). A policy trained on
+//! demonstrations alone never sees the states its own errors lead to (a cube closed on from beside
+//! it, a descent off its line); these pairs show the way back.
 //! Each step executes the expert's action with probability `beta` and the policy's otherwise, so
 //! that a rollout also reaches the later phases the policy alone seldom does.
 

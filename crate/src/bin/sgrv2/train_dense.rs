@@ -1,6 +1,7 @@
 //! `sgrv2 train --control dense`: a dense-control policy from demonstrations (every frame pair of
-//! the suite's episodes, or of a dataset folder's, and DAgger's labelled rollouts), with the paper's
-//! dense recipe; progress bar, JSON-lines log, checkpoints, `--resume`, a loss-curve picture, and `<out>/model/`.
+//! the suite's episodes, or of a dataset folder's, and DAgger's labelled rollouts), with the
+//! paper's dense recipe; progress bar, JSON-lines log, checkpoints, `--resume`, a loss-curve
+//! picture, and `<out>/model/`.
 
 use super::train::{Args, demonstrations};
 use anyhow::Context;
