@@ -28,7 +28,11 @@ pub const GRASP_NEAR: f64 = 0.02;
 // across (`motion::actuate`).
 pub const FUNNEL_METRES: f64 = 0.008;
 /// How much wider the funnel is per metre above the contact.
-pub const FUNNEL_SLOPE: f64 = 0.2;
+// NOTE: 0.2 (3.2 cm across 12 cm up) labels states 2-3 cm off the line "diagonally down to the
+// contact" where the demonstrations go straight down from the line's top; with it stack_blocks'
+// DAgger round fell to 0 % on seeds 100000-100049, with 0.05 it gave 28 % (pick_and_lift 72 -> 82 %;
+// docs/studies/rotation.md, section 28).
+pub const FUNNEL_SLOPE: f64 = 0.05;
 /// How far above a grasp (metres) the tip may close.
 // NOTE: a grasp needs the tip within 5 mm of the object's centre height (`motion::actuate`).
 pub const GRASP_ABOVE_METRES: f64 = 0.003;

@@ -434,11 +434,11 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
 /// DAgger rounds before a suite task's shipped dense model (`train::dagger`): round 0 is the
 /// recipe on the demonstrations alone, round k adds the rollouts of the rounds before it, and the
 /// shipped model those of all of them.
-// NOTE: not the paper's. pick_and_lift's closed loop after one round: 48 -> 72 % on seeds
-// 100000-100049 and 64 -> 76 % on 777000-777049 (an expert without the yaw's nearest fold);
-// stack_blocks' fell (docs/studies/rotation.md, section 28).
+// NOTE: not the paper's. One round: pick_and_lift 48 -> 82 % on seeds 100000-100049 (64 -> 72 % on
+// 777000-777049), stack_blocks 24 -> 28 % (10 -> 16 %). A second round on stack_blocks falls to
+// 0 %, with half of each batch from the demonstrations too (docs/studies/rotation.md, section 28).
 pub fn shipped_dense_dagger_rounds(task: &str) -> usize {
-    usize::from(task == "pick_and_lift")
+    usize::from(matches!(task, "pick_and_lift" | "stack_blocks"))
 }
 
 /// The run folder of DAgger round `k` of a task's shipped dense model, in `runs`.
@@ -967,8 +967,9 @@ mod tests {
         let stack = shipped_dense("stack_blocks", "runs/s".into(), false, BackendArg::default());
         let config = train_config(&stack).expect("a dense configuration");
         assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
-        assert!(stack.dagger.is_empty());
-        // pick_and_lift's model learns from a DAgger round's rollouts too: round 0's model, the
+        assert_eq!(stack.dagger, vec![Path::new("runs/stack_blocks_dense_round0/model")]);
+        assert!(reach.dagger.is_empty());
+        // The cube tasks' models learn from a DAgger round's rollouts too: round 0's model, the
         // recipe on the demonstrations alone, in a run of its own.
         let pick = shipped_dense("pick_and_lift", "runs/p".into(), false, BackendArg::default());
         let round = Path::new("runs/pick_and_lift_dense_round0");
