@@ -435,10 +435,18 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
 /// recipe on the demonstrations alone, round k adds the rollouts of the rounds before it, and the
 /// shipped model those of all of them.
 // NOTE: not the paper's. One round: pick_and_lift 48 -> 82 % on seeds 100000-100049 (64 -> 72 % on
-// 777000-777049), stack_blocks 24 -> 28 % (10 -> 16 %). A second round on stack_blocks falls to
+// 777000-777049), stack_blocks 24 -> 54 % (10 -> 46 %). A second round on stack_blocks falls to
 // 0 %, with half of each batch from the demonstrations too (docs/studies/rotation.md, section 28).
 pub fn shipped_dense_dagger_rounds(task: &str) -> usize {
     usize::from(matches!(task, "pick_and_lift" | "stack_blocks"))
+}
+
+/// Rollouts a DAgger round of a suite task's shipped dense model adds: 40 for stack_blocks, 20
+/// (`--dagger-rollouts`' default) for the others.
+// NOTE: stack_blocks' one round on seeds 100000-100049: 28 % from 20 rollouts, 54 % from 40
+// (docs/studies/rotation.md, section 28).
+pub fn shipped_dense_dagger_rollouts(task: &str) -> u64 {
+    if task == "stack_blocks" { 40 } else { 20 }
 }
 
 /// The run folder of DAgger round `k` of a task's shipped dense model, in `runs`.
@@ -470,6 +478,7 @@ fn shipped_dense_recipe(task: &str, out: PathBuf, resume: bool, backend: Backend
         checkpoint_every: Some(steps / 25),
         keep_table: task == "reach_target",
         crop_robot_base: task == "pick_and_lift",
+        dagger_rollouts: shipped_dense_dagger_rollouts(task),
         normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
         yaw_frame,
         ..shipped_base(task, out, resume, backend)
@@ -968,6 +977,7 @@ mod tests {
         let config = train_config(&stack).expect("a dense configuration");
         assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
         assert_eq!(stack.dagger, vec![Path::new("runs/stack_blocks_dense_round0/model")]);
+        assert!(stack.argv().join(" ").contains("--dagger-rollouts 40"), "{:?}", stack.argv());
         assert!(reach.dagger.is_empty());
         // The cube tasks' models learn from a DAgger round's rollouts too: round 0's model, the
         // recipe on the demonstrations alone, in a run of its own.
