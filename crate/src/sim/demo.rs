@@ -10,9 +10,9 @@ use super::detours::{Detour, with_detours};
 use super::env::{FrameSignals, observation};
 use super::motion::{actuate, move_to};
 use super::scene::Scene;
-use super::tasks::{Palette, Task, Waypoint, reset};
+use super::tasks::{Palette, Task, Waypoint, distance, reset};
 use crate::data::{Episode, Observation};
-use crate::geometry::SceneBounds;
+use crate::geometry::{Pose, SceneBounds};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
@@ -25,6 +25,14 @@ const MIN_FRAMES: usize = 6;
 const METRES_PER_FRAME: f64 = 0.02;
 /// Radians of rotation per recorded frame.
 const RADIANS_PER_FRAME: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// The frames a motion from `from` to `to` takes at the demonstrations' pace ([`METRES_PER_FRAME`],
+/// [`RADIANS_PER_FRAME`]), one at least; the dense expert steps at it too.
+pub(super) fn frames_at_pace(from: &Pose, to: &Pose) -> usize {
+    ((distance(from.position, to.position) / METRES_PER_FRAME).ceil() as usize)
+        .max((from.rotation.angle_to(&to.rotation) / RADIANS_PER_FRAME).ceil() as usize)
+        .max(1)
+}
 
 /// A recorded demonstration.
 #[derive(Clone, Debug)]
@@ -116,13 +124,7 @@ fn record_waypoints(
     record(&scene, 0.0, false, &mut frames);
     let mut keyframes = Vec::with_capacity(waypoints.len());
     for (k, w) in waypoints.iter().enumerate() {
-        let start = scene.gripper.pose;
-        let d: f64 =
-            (0..3).map(|i| (w.pose.position[i] - start.position[i]).powi(2)).sum::<f64>().sqrt();
-        let angle = start.rotation.angle_to(&w.pose.rotation);
-        let n = MIN_FRAMES
-            .max((d / METRES_PER_FRAME).ceil() as usize)
-            .max((angle / RADIANS_PER_FRAME).ceil() as usize);
+        let n = MIN_FRAMES.max(frames_at_pace(&scene.gripper.pose, &w.pose));
         // Record a frame each time the motion passes the next n-th of its substeps.
         let mut recorded = 0;
         let mut pending: Vec<Scene> = Vec::new();

@@ -13,9 +13,10 @@
 //! So the label changes little between nearby states, as a policy that aims within a centimetre
 //! needs: a descent 1 cm off its line still goes down, one 4 cm off climbs.
 
+use super::demo::frames_at_pace;
 use super::motion::interpolate;
 use super::scene::{ObjectKind, Scene};
-use super::tasks::{ExpertYaw, Task, Waypoint};
+use super::tasks::{ExpertYaw, Task, Waypoint, distance};
 use crate::data::DeltaAction;
 use crate::geometry::{Pose, Quaternion};
 
@@ -42,10 +43,6 @@ pub const RELEASE_ABOVE_METRES: f64 = 0.004;
 pub const REACHED_METRES: f64 = 0.01;
 /// How close the gripper's orientation must be to a waypoint's (radians, 5 degrees).
 pub const REACHED_RADIANS: f64 = 5.0 * std::f64::consts::PI / 180.0;
-/// Metres of motion per step (the demonstrations' pace, `sim::demo`).
-const METRES_PER_STEP: f64 = 0.02;
-/// Radians of turn per step (10 degrees).
-const RADIANS_PER_STEP: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 /// The plan's grasp.
 #[derive(Clone, Copy, Debug)]
@@ -175,12 +172,14 @@ impl DenseExpert {
                     && self
                         .funnel(scene, self.next)
                         .is_some_and(|f| f.inside(gripper.pose.position));
-                if self.next > k && !self.open_before(self.next) && !holding && released {
+                // Past the grasp, closed on the way, and nothing held.
+                let lost = self.next > k && !self.open_before(self.next) && !holding;
+                if lost && released {
                     // Opened at the release (by the expert's label or the policy's own).
                     self.next += 1;
                     continue;
                 }
-                if self.next > k && !self.open_before(self.next) && !holding {
+                if lost {
                     // The grasp failed or the object fell: grasp again, from where it lies now.
                     self.plan(scene);
                     self.next = self.grasp.map_or(0, |g| g.waypoint.saturating_sub(1));
@@ -299,21 +298,14 @@ fn still(open: bool) -> DeltaAction {
 /// One step along the straight line from `from` to `to`: the line cut into as many equal steps
 /// as its length at 2 cm and its turn at 10 degrees a step need.
 fn toward(from: &Pose, to: &Pose, open: bool) -> DeltaAction {
-    let d = distance(from.position, to.position);
-    let steps = (d / METRES_PER_STEP)
-        .ceil()
-        .max((from.rotation.angle_to(&to.rotation) / RADIANS_PER_STEP).ceil())
-        .max(1.0);
+    let steps = frames_at_pace(from, to) as f64;
     DeltaAction::between(from, &interpolate(from, to, 1.0 / steps), open)
-}
-
-fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
-    (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::tasks::planar_distance;
     use crate::sim::{DenseEnv, Palette, task_by_name};
 
     /// Runs the expert in the dense environment of `task` at `seed` after `first` (actions of
@@ -396,7 +388,7 @@ mod tests {
             assert!(label.gripper_open);
             let after = label.apply(&before);
             let block = env.scene().position_of("block");
-            let off = |p: [f64; 3]| ((p[0] - block[0]).powi(2) + (p[1] - block[1]).powi(2)).sqrt();
+            let off = |p: [f64; 3]| planar_distance(p, block);
             assert!(off(after.position) < off(before.position), "it heads back to the line");
             after.position[2] - before.position[2]
         };
@@ -424,8 +416,11 @@ mod tests {
         let mut env = DenseEnv::new(task, 1, Palette::Training);
         let mut expert = DenseExpert::new(task, env.scene());
         // The expert to its grasp's height, then 2.5 mm higher (still within the grasp's reach).
-        while !(expert.act(env.scene()).translation == [0.0; 3]) {
+        loop {
             let action = expert.act(env.scene());
+            if action.translation == [0.0; 3] {
+                break;
+            }
             env.step(&action);
         }
         let up = DeltaAction {
@@ -444,7 +439,7 @@ mod tests {
         }
         let (red, blue) =
             (env.scene().position_of("red_block"), env.scene().position_of("blue_block"));
-        let planar = ((red[0] - blue[0]).powi(2) + (red[1] - blue[1]).powi(2)).sqrt();
+        let planar = planar_distance(red, blue);
         assert!(planar < 0.002, "the red cube {planar} m off the blue one's centre");
     }
 

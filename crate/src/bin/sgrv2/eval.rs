@@ -4,8 +4,9 @@
 //! evaluated the dense way (their own closed loop and offline errors). A table, or `--json`.
 
 use crate::options::{BackendArg, ModelArg};
+use crate::progress;
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use sgrv2::eval::{
     DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, TraceStep, evaluate,
     evaluate_dense,
@@ -118,11 +119,7 @@ impl EpisodeBar {
     /// A bar over `episodes`, hidden when `quiet`.
     fn new(episodes: u64, quiet: bool) -> Self {
         let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(episodes) };
-        bar.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} episodes, ETA {eta} {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        Self(bar)
+        Self(progress::styled(bar, "{bar:30} {pos}/{len} episodes, ETA {eta} {msg}"))
     }
 
     /// Shows `p`, starting over at each model's first episode.

@@ -19,6 +19,7 @@ mod info;
 mod inspect;
 mod options;
 mod predict;
+mod progress;
 mod semantic_layers;
 mod ship;
 mod ship_dense;

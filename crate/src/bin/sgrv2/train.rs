@@ -3,8 +3,9 @@
 //! checkpoints, `--resume`, a loss-curve picture, and the policy folder `<out>/model/` at the end.
 
 use crate::options::BackendArg;
+use crate::progress;
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use sgrv2::data::{Episode, FileMap, find_episodes, import_episode};
 use sgrv2::model::point_features::NormalEncoding;
 use sgrv2::model::semantic::SemanticEncoder;
@@ -48,6 +49,11 @@ pub enum ControlArg {
     /// no warm-up, no augmentation, 1,200 points from the front and wrist cameras).
     Dense,
 }
+
+/// `--dagger-rollouts`' default: rollouts per DAgger round.
+pub const DAGGER_ROLLOUTS: u64 = 20;
+/// `--dagger-beta`'s default: the first round's chance of the expert's action at a step.
+pub const DAGGER_BETA: f64 = 0.5;
 
 /// Arguments of `sgrv2 train`.
 #[derive(clap::Args)]
@@ -135,11 +141,11 @@ pub struct Args {
     #[arg(long, value_name = "MODEL")]
     pub(crate) dagger: Vec<PathBuf>,
     /// With `--dagger`: rollouts per model.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = DAGGER_ROLLOUTS)]
     pub(crate) dagger_rollouts: u64,
     /// With `--dagger`: p, the k-th model's rollouts (k from 1) execute the expert's action instead
     /// of the model's with probability p^k at each step (the DAgger paper's decay).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DAGGER_BETA)]
     pub(crate) dagger_beta: f64,
     /// Dense control: the turn each frame is labelled with is the one left to the next keyframe's
     /// orientation, of which a step takes at most 15 degrees (`data::DenseTurn`; not the paper's,
@@ -248,8 +254,8 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         keep_table: false,
         detours: false,
         dagger: Vec::new(),
-        dagger_rollouts: 20,
-        dagger_beta: 0.5,
+        dagger_rollouts: DAGGER_ROLLOUTS,
+        dagger_beta: DAGGER_BETA,
         turn_to_keyframe: false,
         crop_robot_base: false,
         normals: None,
@@ -441,12 +447,12 @@ pub fn shipped_dense_dagger_rounds(task: &str) -> usize {
     usize::from(matches!(task, "pick_and_lift" | "stack_blocks"))
 }
 
-/// Rollouts a DAgger round of a suite task's shipped dense model adds: 40 for stack_blocks, 20
-/// (`--dagger-rollouts`' default) for the others.
+/// Rollouts a DAgger round of a suite task's shipped dense model adds: 40 for stack_blocks,
+/// [`DAGGER_ROLLOUTS`] for the others.
 // NOTE: stack_blocks' one round on seeds 100000-100049: 28 % from 20 rollouts, 54 % from 40
 // (docs/studies/rotation.md, section 28).
 pub fn shipped_dense_dagger_rollouts(task: &str) -> u64 {
-    if task == "stack_blocks" { 40 } else { 20 }
+    if task == "stack_blocks" { 40 } else { DAGGER_ROLLOUTS }
 }
 
 /// The run folder of DAgger round `k` of a task's shipped dense model, in `runs`.
@@ -855,11 +861,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         config.steps,
         config.batch
     );
-    let bar = ProgressBar::new(config.steps as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps, {per_sec}, ETA {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = progress::styled(ProgressBar::new(config.steps as u64), progress::STEPS);
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
     let data = match (&args.task, &args.data) {
         (Some(task), _) => serde_json::json!({

@@ -4,8 +4,9 @@
 //! picture, and `<out>/model/`.
 
 use super::train::{Args, demonstrations};
+use crate::progress;
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use sgrv2::policy::DensePolicy;
 use sgrv2::train::dagger::{DAGGER_SEED_OFFSET, DaggerSettings, collect_rollouts};
 use sgrv2::train::plot::{Series, YAxis, line_chart, smooth};
@@ -57,10 +58,9 @@ fn dagger_rounds(
             beta: args.dagger_beta.powi(k as i32 + 1),
             seed: args.seed + k as u64,
         };
-        let bar = ProgressBar::new(args.dagger_rollouts);
-        bar.set_style(
-            ProgressStyle::with_template("{bar:30} {pos}/{len} DAgger rollouts, ETA {eta}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        let bar = progress::styled(
+            ProgressBar::new(args.dagger_rollouts),
+            "{bar:30} {pos}/{len} DAgger rollouts, ETA {eta}",
         );
         let rollouts = collect_rollouts(&policy, task, &settings, |done, _| {
             bar.set_position(done as u64);
@@ -124,11 +124,7 @@ pub fn run(args: &Args, config: &TrainConfig) -> anyhow::Result<()> {
     let data_path = args.out.join("data.json");
     std::fs::write(&data_path, serde_json::to_string_pretty(&data)?)
         .with_context(|| format!("{}", data_path.display()))?;
-    let bar = ProgressBar::new(config.steps as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps, {per_sec}, ETA {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = progress::styled(ProgressBar::new(config.steps as u64), progress::STEPS);
     let trained = train_dense(config, &set, &args.out, args.resume, |line| {
         bar.set_position(line.step as u64 + 1);
         bar.set_message(format!(
