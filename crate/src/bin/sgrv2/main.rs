@@ -12,6 +12,7 @@ macro_rules! out {
 }
 
 mod bench;
+mod dense_weights;
 mod eval;
 mod forward;
 mod generate;

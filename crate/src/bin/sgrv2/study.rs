@@ -33,6 +33,9 @@ pub enum Study {
     SemanticLayers(crate::semantic_layers::SemanticLayersArgs),
     /// Two demonstrations that differ only in one object's yaw (the two-scene over-fitting test).
     TwinScenes(crate::twin_scenes::TwinScenesArgs),
+    /// Where a dense policy's direction weight lies (each scene object, the robot), before the
+    /// grasp and while holding, in the episodes that succeed and those that fail.
+    DenseWeights(crate::dense_weights::DenseWeightsArgs),
 }
 
 /// Options shared by the studies.
@@ -470,6 +473,7 @@ pub fn run(study: &Study) -> anyhow::Result<()> {
         Study::YawProbe(args) => crate::yaw_probe::yaw_probe(args),
         Study::SemanticLayers(args) => crate::semantic_layers::semantic_layers(args),
         Study::TwinScenes(args) => crate::twin_scenes::twin_scenes(args),
+        Study::DenseWeights(args) => crate::dense_weights::dense_weights(args),
     }
 }
 

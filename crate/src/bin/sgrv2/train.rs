@@ -424,7 +424,8 @@ pub fn shipped_dense_demos(task: &str) -> u64 {
 
 /// The settings of the shipped dense models (`models/<task>_dense/`): [`shipped_base`] (none of the
 /// keyframe models' frames or augmentation) on [`SHIPPED_DENSE_DEMOS`] demonstrations,
-/// [`shipped_dense_steps`], the paper's dense recipe otherwise, a checkpoint every 25th of the run.
+/// [`shipped_dense_final_steps`], the paper's dense recipe otherwise, a checkpoint every 25th of the
+/// run.
 // NOTE: reach_target keeps the table. Its three spheres alone are too few pixels to fill 1,200
 // points (the sampler repeats points), and its model trained without the table reached 5 of 50
 // fresh seeds against 50 of 50 with it (offline direction error 10.5 against 3.1 degrees); on
@@ -434,23 +435,41 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
     let dagger = (0..shipped_dense_dagger_rounds(task))
         .map(|k| dense_round_run(&runs, task, k).join("model"))
         .collect();
-    Args { dagger, ..shipped_dense_recipe(task, out, resume, backend) }
+    let steps = shipped_dense_final_steps(task);
+    Args {
+        dagger,
+        steps: Some(steps),
+        checkpoint_every: Some(steps / 25),
+        ..shipped_dense_recipe(task, out, resume, backend)
+    }
+}
+
+/// Training steps of a suite task's shipped dense model, after its DAgger rounds: 6,000 for
+/// stack_blocks, [`shipped_dense_steps`] for the others (and for every round before the last).
+// NOTE: stack_blocks' round adds 3,719 frames to the demonstrations' 1,529, which 3,000 steps of
+// 8 do not fit (its last 500 steps' direction loss 0.38, the demonstrations' alone 0.19). On seeds
+// 100000-100049, 3,000 steps gave 54, 18 and 36 % (training seeds 0, 1, 2; 46, 26 and 48 % on
+// 777000-777049), 6,000 steps 62 % (64 % on 777000-777049; seed 0; docs/studies/rotation.md,
+// section 29).
+pub fn shipped_dense_final_steps(task: &str) -> usize {
+    if task == "stack_blocks" { 6000 } else { shipped_dense_steps(task) }
 }
 
 /// DAgger rounds before a suite task's shipped dense model (`train::dagger`): round 0 is the
 /// recipe on the demonstrations alone, round k adds the rollouts of the rounds before it, and the
 /// shipped model those of all of them.
 // NOTE: not the paper's. One round: pick_and_lift 48 -> 82 % on seeds 100000-100049 (64 -> 72 % on
-// 777000-777049), stack_blocks 24 -> 54 % (10 -> 46 %). A second round on stack_blocks falls to
-// 0 %, with half of each batch from the demonstrations too (docs/studies/rotation.md, section 28).
+// 777000-777049), stack_blocks 24 -> 62 % (10 -> 64 %; [`shipped_dense_final_steps`]). A second
+// round on stack_blocks falls to 0 %, with half of each batch from the demonstrations too
+// (docs/studies/rotation.md, sections 28-29).
 pub fn shipped_dense_dagger_rounds(task: &str) -> usize {
     usize::from(matches!(task, "pick_and_lift" | "stack_blocks"))
 }
 
 /// Rollouts a DAgger round of a suite task's shipped dense model adds: 40 for stack_blocks,
 /// [`DAGGER_ROLLOUTS`] for the others.
-// NOTE: stack_blocks' one round on seeds 100000-100049: 28 % from 20 rollouts, 54 % from 40
-// (docs/studies/rotation.md, section 28).
+// NOTE: stack_blocks' one round on seeds 100000-100049, 3,000 steps: 28 % from 20 rollouts, 54 %
+// from 40, 4 % from 80 (docs/studies/rotation.md, section 28).
 pub fn shipped_dense_dagger_rollouts(task: &str) -> u64 {
     if task == "stack_blocks" { 40 } else { DAGGER_ROLLOUTS }
 }
@@ -979,7 +998,17 @@ mod tests {
         let config = train_config(&stack).expect("a dense configuration");
         assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
         assert_eq!(stack.dagger, vec![Path::new("runs/stack_blocks_dense_round0/model")]);
-        assert!(stack.argv().join(" ").contains("--dagger-rollouts 40"), "{:?}", stack.argv());
+        let line = stack.argv().join(" ");
+        assert!(line.contains("--dagger-rollouts 40"), "{line}");
+        assert!(line.contains("--steps 6000 --batch 8 --checkpoint-every 240"), "{line}");
+        let round = shipped_dense_dagger_round(
+            "stack_blocks",
+            Path::new("runs"),
+            0,
+            false,
+            Default::default(),
+        );
+        assert!(round.argv().join(" ").contains("--steps 3000 "), "{:?}", round.argv());
         assert!(reach.dagger.is_empty());
         // The cube tasks' models learn from a DAgger round's rollouts too: round 0's model, the
         // recipe on the demonstrations alone, in a run of its own.
