@@ -449,8 +449,8 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
 // NOTE: stack_blocks' round adds 3,719 frames to the demonstrations' 1,529, which 3,000 steps of
 // 8 do not fit (its last 500 steps' direction loss 0.38, the demonstrations' alone 0.19). On seeds
 // 100000-100049, 3,000 steps gave 54, 18 and 36 % (training seeds 0, 1, 2; 46, 26 and 48 % on
-// 777000-777049), 6,000 steps 62 % (64 % on 777000-777049; seed 0; docs/studies/rotation.md,
-// section 29).
+// 777000-777049), 6,000 steps 62 % (64 % on 777000-777049) with seed 0 and 10 % (8 %) with seed
+// 1: the seed's draw still decides (docs/studies/rotation.md, section 29).
 pub fn shipped_dense_final_steps(task: &str) -> usize {
     if task == "stack_blocks" { 6000 } else { shipped_dense_steps(task) }
 }
