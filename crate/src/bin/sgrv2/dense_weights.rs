@@ -119,18 +119,16 @@ impl WeightShares {
     }
 }
 
-/// For every camera of the observation (by name) and pixel, the part it measures.
-fn part_names(scene: &Scene, cameras: &[String]) -> Vec<Vec<String>> {
+/// For every camera of the observation (by name) and pixel, the scene object it measures (`None`:
+/// the robot).
+fn pixel_hits(scene: &Scene, cameras: &[String]) -> Vec<Vec<Option<usize>>> {
     let rigs = rig(&scene.gripper.pose);
     cameras
         .iter()
         .map(|name| {
-            rigs.iter().find(|r| r.name == name.as_str()).map_or_else(Vec::new, |camera| {
-                hit_objects(scene, camera)
-                    .into_iter()
-                    .map(|hit| hit.map_or(ROBOT, |k| scene.objects[k].name.as_str()).to_string())
-                    .collect()
-            })
+            rigs.iter()
+                .find(|r| r.name == name.as_str())
+                .map_or_else(Vec::new, |camera| hit_objects(scene, camera))
         })
         .collect()
 }
@@ -149,8 +147,9 @@ pub fn dense_weights(args: &DenseWeightsArgs) -> anyhow::Result<()> {
                 episode.observation().cameras.iter().map(|c| c.name.clone()).collect();
             let scene = episode.env().scene();
             let holding = scene.held_object().is_some();
-            let names = part_names(scene, &cameras);
+            let hits = pixel_hits(scene, &cameras);
             let step = episode.step(&policy)?;
+            let objects = &episode.env().scene().objects;
             let points: Vec<(String, f64)> = step
                 .prediction
                 .cloud
@@ -158,7 +157,8 @@ pub fn dense_weights(args: &DenseWeightsArgs) -> anyhow::Result<()> {
                 .iter()
                 .zip(&step.prediction.weights)
                 .map(|(&(c, p), &w)| {
-                    let name = names[usize::from(c)].get(p as usize).map_or(ROBOT, |s| s.as_str());
+                    let hit = hits[usize::from(c)].get(p as usize).copied().flatten();
+                    let name = hit.map_or(ROBOT, |k| objects[k].name.as_str());
                     (name.to_string(), f64::from(w))
                 })
                 .collect();

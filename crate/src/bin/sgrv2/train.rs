@@ -436,12 +436,7 @@ pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg
         .map(|k| dense_round_run(&runs, task, k).join("model"))
         .collect();
     let steps = shipped_dense_final_steps(task);
-    Args {
-        dagger,
-        steps: Some(steps),
-        checkpoint_every: Some(steps / 25),
-        ..shipped_dense_recipe(task, out, resume, backend)
-    }
+    Args { dagger, ..shipped_dense_recipe(task, steps, out, resume, backend) }
 }
 
 /// Training steps of a suite task's shipped dense model, after its DAgger rounds: 6,000 for
@@ -489,12 +484,18 @@ pub fn shipped_dense_dagger_round(
     backend: BackendArg,
 ) -> Args {
     let dagger = (0..k).map(|j| dense_round_run(runs, task, j).join("model")).collect();
-    Args { dagger, ..shipped_dense_recipe(task, dense_round_run(runs, task, k), resume, backend) }
+    let out = dense_round_run(runs, task, k);
+    Args { dagger, ..shipped_dense_recipe(task, shipped_dense_steps(task), out, resume, backend) }
 }
 
-/// The shipped dense recipe without DAgger's rollouts.
-fn shipped_dense_recipe(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
-    let steps = shipped_dense_steps(task);
+/// The shipped dense recipe for `steps` steps, without DAgger's rollouts.
+fn shipped_dense_recipe(
+    task: &str,
+    steps: usize,
+    out: PathBuf,
+    resume: bool,
+    backend: BackendArg,
+) -> Args {
     let yaw_frame = shipped_dense_yaw_frame(task);
     Args {
         control: ControlArg::Dense,
