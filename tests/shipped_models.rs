@@ -1,5 +1,6 @@
 //! The trained models in `models/`: every suite task has one (and some a semantic one beside it,
-//! `<task>_mobilenet_v2`, or a dense-control one, `<task>_dense`), each loads, its card's closed-loop outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
+//! `<task>_mobilenet_v2`, or dense-control ones, `<task>_dense` and `<task>_dense_mobilenet_v2`),
+//! each loads, its card's closed-loop outcomes reproduce on the first seeds, it beats random actions where the card says so, and the
 //! reach_target model finds the keyframe of the real RLBench episodes from their first frame within
 //! 5 cm.
 
@@ -77,7 +78,11 @@ fn assert_outcomes_match(name: &str, ours: &[EpisodeOutcome], card: &[serde_json
 fn every_dense_model_s_card_reproduces_and_beats_random_actions() {
     let dense: Vec<_> = all_tasks()
         .into_iter()
-        .map(|task| (task, format!("{}_dense", task.name())))
+        .flat_map(|task| {
+            let names =
+                [format!("{}_dense", task.name()), format!("{}_dense_mobilenet_v2", task.name())];
+            names.map(|name| (task, name))
+        })
         .filter(|(_, name)| repo_root().join("models").join(name).is_dir())
         .collect();
     assert!(dense.len() >= 3, "{} dense models shipped", dense.len());

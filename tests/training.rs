@@ -1,5 +1,6 @@
 //! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit
-//! (keyframe and dense control), a seed repeats its run,
+//! (keyframe and dense control), a seed repeats its run, a semantic run (keyframe and dense) trains
+//! the projection and leaves the pretrained trunk as loaded,
 //! and closed-loop evaluation separates a trained policy from an untrained one.
 //!
 //! burn's seeded RNG is global to the process, so the tests here take turns (`SERIAL`).
@@ -256,4 +257,62 @@ fn a_semantic_run_trains_the_projection_and_leaves_the_imagenet_trunk_as_loaded(
     let observation = &demonstrate(task, 100).unwrap().episode.frames[0];
     let prediction = trained.policy.predict(observation, 0).unwrap();
     assert_eq!(prediction.points.len(), 512);
+}
+
+#[test]
+fn a_dense_semantic_run_trains_the_projection_keeps_the_trunk_and_its_saved_policy_acts() {
+    use sgrv2::model::semantic::SemanticEncoder;
+    use sgrv2::policy::DensePolicy;
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut config = dense_config(6, 6);
+    config.batch = 4;
+    let encoder =
+        SemanticEncoder::MobileNetV2 { layer: sgrv2::model::semantic::MOBILENET_V2_LAYER };
+    config.policy.network = config.policy.network.clone().with_semantic(encoder);
+    let weights = sgrv2_tests::fetched_asset_path("mobilenet_v2-b0353104.pth");
+    config.semantic_weights = Some(weights.clone());
+    let task = task_by_name("reach_target").unwrap();
+    let episode = demonstrate(task, 0).unwrap().episode;
+    let set = DenseTrainingSet::new(
+        vec![episode],
+        sgrv2::geometry::SceneBounds::RLBENCH,
+        sgrv2::data::DenseTurn::Step,
+    );
+    let run = scratch("dense-semantic");
+    let trained = train_dense(&config, &set, &run, false, |_| {}).unwrap();
+    let device = Device::flex();
+    let mut fresh = config.policy.network.init_dense(&device).unwrap();
+    fresh.semantic_model.as_mut().unwrap().load_file(&weights).unwrap();
+    let tensors = |m: &sgrv2::model::SgrV2Dense, prefix: &str| -> Vec<(String, Vec<u8>)> {
+        let bytes = save_dense_weights(m).unwrap();
+        let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
+        let mut named: Vec<(String, Vec<u8>)> = file
+            .tensors()
+            .into_iter()
+            .filter(|(name, _)| name.starts_with(prefix))
+            .map(|(name, view)| (name, view.data().to_vec()))
+            .collect();
+        named.sort();
+        named
+    };
+    let trunk = tensors(&trained.model, "semantic_model.");
+    assert!(trunk.len() > 30, "{}", trunk.len());
+    assert!(trunk == tensors(&fresh, "semantic_model."), "the trunk changed in training");
+    let projection = tensors(&trained.model, "downsample_layer_list.");
+    assert!(!projection.is_empty());
+    assert!(
+        projection != tensors(&fresh, "downsample_layer_list."),
+        "the projection did not train"
+    );
+    // The saved folder loads, trunk included, and acts on a fresh scene as the trained network.
+    let loaded = DensePolicy::load_dir(&run.join("model"), &device).unwrap();
+    assert!(loaded.load_report.as_ref().unwrap().unexpected.is_empty());
+    let mut in_memory = DensePolicy::new(loaded.config.clone(), &device).unwrap();
+    in_memory.model = trained.model;
+    let observation = &demonstrate(task, 100).unwrap().episode.frames[0];
+    let (a, b) = (loaded.act(observation).unwrap(), in_memory.act(observation).unwrap());
+    assert_eq!(a.weights.len(), 256);
+    assert_eq!(a.action, b.action);
+    assert_eq!(a.weights, b.weights);
+    std::fs::remove_dir_all(run).unwrap();
 }

@@ -32,6 +32,9 @@ pub struct NetworkInput {
     pub proprio: Tensor<2>,
     /// The semantic branch's input, for a network with the semantic slot.
     pub semantic: Option<SemanticInput>,
+    /// `[B, 1, 1]` 0 for a sample whose semantic features feature drop zeroes, 1 for the others
+    /// (training only; `None` keeps every sample's).
+    pub semantic_keep: Option<Tensor<3>>,
     /// FPS, ball query and 3-NN of every stage, from `xyz`.
     pub plan: BatchPlan,
 }
@@ -66,7 +69,7 @@ pub enum SemanticInput {
 pub enum SemanticSource<'a> {
     /// Per-point features, flat row-major `[B, S, N]`.
     Features(&'a [f32]),
-    /// The trunk's maps (`SgrV2::semantic_maps`), `[B * cameras, C, h, w]` on the device, and the
+    /// The trunk's maps (`SemanticNetwork::semantic_maps`), `[B * cameras, C, h, w]` on the device, and the
     /// points' taps in them.
     Maps(Tensor<4>, &'a PixelTaps),
 }
@@ -203,6 +206,7 @@ impl NetworkInput {
             offset_frames,
             proprio: Tensor::from_data(TensorData::new(proprio.to_vec(), [batch, 4]), device),
             semantic,
+            semantic_keep: None,
             plan: BatchPlan::new(plans, config.backbone.nsample, device),
         })
     }

@@ -9,17 +9,17 @@ use super::config::SgrV2Config;
 use super::decoder::Decoder;
 use super::dense::DenseBlock;
 use super::encoder::Encoder;
-use super::error::ModelError;
 use super::heads::{PointHeads, PointHeadsConfig, SgrV2Output};
-use super::input::{NetworkInput, SemanticInput};
+use super::input::NetworkInput;
 use super::point_features::{NormalEncoding, normal_embedding, point_features, stem_channels};
 use super::seg_head::SegHead;
-use super::semantic::SemanticTrunk;
+use super::semantic::slot::{
+    SemanticNetwork, SemanticProjection, point_semantics, semantic_modules,
+};
+use super::semantic::{SemanticEncoder, SemanticTrunk};
 use super::trace::Trace;
 use super::yaw_frames::PointFrames;
-use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::prelude::*;
-use burn::tensor::activation::relu;
 
 /// RGB embedding width.
 pub const RGB_CHANNELS: usize = 64;
@@ -73,22 +73,6 @@ impl PointNextSeg {
     }
 }
 
-/// The semantic projection: the frozen 2-D encoder's map, `Conv2d(2048 -> 4 x width, 1 x 1)` + ReLU
-/// (the authors' `downsample_layer_list.0`).
-#[derive(Module, Debug)]
-pub struct SemanticProjection {
-    /// The convolution (authors' `conv2d`).
-    pub conv2d: Conv2d,
-}
-
-impl SemanticProjection {
-    /// # Shapes
-    /// `map: [B, 2048, H, W]` -> `[B, S, H, W]`.
-    pub fn forward(&self, map: Tensor<4>) -> Tensor<4> {
-        relu(self.conv2d.forward(map))
-    }
-}
-
 /// The network.
 #[derive(Module, Debug)]
 pub struct SgrV2 {
@@ -118,14 +102,7 @@ impl SgrV2Config {
         let channels = backbone.stage_channels();
         let no_decoder = self.ablation.no_decoder;
         let head_input = if no_decoder { channels[channels.len() - 1] } else { channels[0] };
-        let downsample_layer_list = self
-            .semantic_channels
-            .zip(self.semantic_projection)
-            .map(|(s, input)| SemanticProjection {
-                conv2d: Conv2dConfig::new([input, s], [1, 1]).init(device),
-            })
-            .into_iter()
-            .collect();
+        let (downsample_layer_list, semantic_model) = semantic_modules(self, device);
         SgrV2 {
             rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, Activation::Identity, device),
             proprio_preprocess: DenseBlock::new(
@@ -155,10 +132,7 @@ impl SgrV2Config {
             }
             .init(device),
             downsample_layer_list,
-            // NOTE: the trunk is frozen (the authors run it under `no_grad` in eval mode): it never
-            // reaches the loss (see `SgrV2::semantic_maps`), so it has no gradient and the
-            // optimizer leaves it alone.
-            semantic_model: self.semantic_encoder.map(|e| e.trunk(device).no_grad()),
+            semantic_model,
             config: self.clone(),
         }
     }
@@ -171,44 +145,6 @@ impl SgrV2 {
     /// As [`SgrV2::forward_traced`].
     pub fn forward(&self, input: &NetworkInput) -> SgrV2Output {
         self.forward_traced(input, &mut Trace::off())
-    }
-
-    /// The frozen trunk's maps of the cameras' images, what the projection reads. Run it on a
-    /// backend without autodiff (a training run computes them once per sample, with
-    /// `model.valid()`): the trunk then stays in eval mode, as the authors run it.
-    ///
-    /// # Shapes
-    /// `images: [B * cameras, 3, H, W]`, the encoder's own input (`policy::clip_input`,
-    /// `policy::imagenet`) -> `[B * cameras, C, h, w]`.
-    pub fn semantic_maps(&self, images: Tensor<4>) -> Result<Tensor<4>, ModelError> {
-        match &self.semantic_model {
-            Some(trunk) => trunk.feature_map(images),
-            None => Err(ModelError::Config {
-                field: "semantic_encoder".into(),
-                value: "null".into(),
-                reason: "this network has no semantic trunk to run".into(),
-            }),
-        }
-    }
-
-    /// The per-point semantic features: given, or the projected maps read at each point's pixel
-    /// (the authors' projection, upsampling and gather).
-    ///
-    /// # Shapes
-    /// `-> [B, S, N]`.
-    fn semantic_features(&self, input: &NetworkInput, trace: &mut Trace) -> Option<Tensor<3>> {
-        match input.semantic.as_ref()? {
-            SemanticInput::Features(features) => Some(features.clone()),
-            SemanticInput::Maps { maps, taps } => {
-                let projection = self.downsample_layer_list.first()?;
-                let projected = projection.forward(maps.clone()); // [B * cameras, S, h, w]
-                let [m, s, h, w] = projected.dims();
-                trace.record("sem.proj".into(), &projected.clone().reshape([m, s, h * w]));
-                let points = taps.read(projected); // [B, S, N]
-                trace.record("semantic".into(), &points);
-                Some(points)
-            }
-        }
     }
 
     /// The forward pass, recording intermediates into `trace`.
@@ -227,7 +163,7 @@ impl SgrV2 {
         let proprio = proprio.expand([b, n, PROPRIO_CHANNELS]); // [B, N, 32]
         let features = point_features(vec![rgb, proprio], self.normals(), input, trace); // [B, 96 (+ 32), N]
 
-        let semantic = self.semantic_features(input, trace);
+        let semantic = point_semantics(&self.downsample_layer_list, input, trace);
         let (head, xyz) = self.point_network.forward(features, semantic.clone(), input, trace);
         // With no decoder the one prediction has no point, so no frame of its own.
         let frames = match self.point_network.decoder {
@@ -271,5 +207,15 @@ impl SgrV2 {
         let mut network = self.clone();
         let trunk = network.semantic_model.take();
         (network, trunk)
+    }
+}
+
+impl SemanticNetwork for SgrV2 {
+    fn semantic_encoder(&self) -> Option<SemanticEncoder> {
+        self.config.semantic_encoder
+    }
+
+    fn semantic_trunk(&self) -> Option<&SemanticTrunk> {
+        self.semantic_model.as_ref()
     }
 }

@@ -13,6 +13,10 @@ use super::error::ModelError;
 use super::input::NetworkInput;
 use super::point_features::{NormalEncoding, normal_embedding, point_features, stem_channels};
 use super::seg_head::SegHead;
+use super::semantic::slot::{
+    SemanticNetwork, SemanticProjection, point_semantics, semantic_modules,
+};
+use super::semantic::{SemanticEncoder, SemanticTrunk};
 use super::sgrv2::{PointNextSeg, RGB_CHANNELS};
 use super::trace::Trace;
 use burn::prelude::*;
@@ -28,23 +32,21 @@ pub struct SgrV2Dense {
     pub point_network: PointNextSeg,
     /// The dense heads.
     pub heads: DenseHeads,
+    /// The semantic projection, with the semantic branch (the keyframe network's names).
+    pub downsample_layer_list: Vec<SemanticProjection>,
+    /// The frozen 2-D trunk, with a semantic encoder.
+    pub semantic_model: Option<SemanticTrunk>,
     /// The configuration this network was built from.
     #[module(skip)]
     pub config: SgrV2Config,
 }
 
 impl SgrV2Config {
-    /// Builds the dense-control network with fresh parameters on `device`. The semantic branch is
-    /// not part of it yet.
+    /// Builds the dense-control network with fresh parameters on `device` (its frozen trunk too:
+    /// load its pretrained weights before training).
     pub fn init_dense(&self, device: &Device) -> Result<SgrV2Dense, ModelError> {
-        if self.semantic_channels.is_some() {
-            return Err(ModelError::Config {
-                field: "semantic_channels".into(),
-                value: format!("{:?}", self.semantic_channels),
-                reason: "dense control has no semantic branch yet".into(),
-            });
-        }
         self.validate()?;
+        let (downsample_layer_list, semantic_model) = semantic_modules(self, device);
         let backbone = &self.backbone;
         let channels = backbone.stage_channels();
         let no_decoder = self.ablation.no_decoder;
@@ -53,7 +55,12 @@ impl SgrV2Config {
             rgb_preprocess: DenseBlock::new(3, RGB_CHANNELS, Activation::Identity, device),
             normal_preprocess: normal_embedding(self.point_normals, device),
             point_network: PointNextSeg {
-                encoder: Encoder::new(backbone, stem_channels(0, self.point_normals), None, device),
+                encoder: Encoder::new(
+                    backbone,
+                    stem_channels(0, self.point_normals),
+                    self.semantic_channels,
+                    device,
+                ),
                 decoder: (!no_decoder).then(|| Decoder::new(backbone, device)),
                 head: SegHead::new(head_input, self.head_channels, device),
             },
@@ -66,6 +73,8 @@ impl SgrV2Config {
                 self.point_yaw_frame_degrees.is_some() && !no_decoder,
                 device,
             ),
+            downsample_layer_list,
+            semantic_model,
             config: self.clone(),
         })
     }
@@ -82,13 +91,15 @@ impl SgrV2Dense {
     /// # Shapes
     /// `input.xyz: [B, N, 3]` (end-effector frame, normalized), `input.rgb: [B, N, 3]`,
     /// `input.normal: [B, N, 3]` (with `point_normals`; each point's turn in its yaw frame with
-    /// `point_yaw_frame_degrees`; its offset frame with `point_offset_frame`) -> [`DenseOutput`]
-    /// with `N` points (1 with no decoder).
+    /// `point_yaw_frame_degrees`; its offset frame with `point_offset_frame`), `input.semantic`
+    /// (the front and wrist cameras' maps `[B * 2, C, h, w]`, with the semantic branch) ->
+    /// [`DenseOutput`] with `N` points (1 with no decoder).
     pub fn forward(&self, input: &NetworkInput) -> DenseOutput {
         let mut trace = Trace::off();
         let rgb = self.rgb_preprocess.forward(input.rgb.clone()); // [B, N, 64]
         let features = point_features(vec![rgb], self.normals(), input, &mut trace); // [B, 64 (+ 32), N]
-        let (head, xyz) = self.point_network.forward(features, None, input, &mut trace);
+        let semantic = point_semantics(&self.downsample_layer_list, input, &mut trace); // [B, S, N]
+        let (head, xyz) = self.point_network.forward(features, semantic, input, &mut trace);
         // With no decoder the one prediction has no point, so no frame of its own.
         let decoder = self.point_network.decoder.as_ref();
         let frame_yaws = decoder.and(input.frame_yaws.clone());
@@ -96,9 +107,21 @@ impl SgrV2Dense {
         self.heads.forward(head.swap_dims(1, 2), xyz, frame_yaws, offset_frames)
     }
 
-    /// Trainable parameters (BatchNorm's running statistics not counted).
+    /// Trainable parameters (BatchNorm's running statistics not counted), the frozen semantic
+    /// trunk left out.
     pub fn trainable_params(&self) -> usize {
-        super::params::trainable_params(self)
+        let frozen = self.semantic_model.as_ref().map_or(0, super::params::trainable_params);
+        super::params::trainable_params(self) - frozen
+    }
+}
+
+impl SemanticNetwork for SgrV2Dense {
+    fn semantic_encoder(&self) -> Option<SemanticEncoder> {
+        self.config.semantic_encoder
+    }
+
+    fn semantic_trunk(&self) -> Option<&SemanticTrunk> {
+        self.semantic_model.as_ref()
     }
 }
 

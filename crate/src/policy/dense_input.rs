@@ -7,6 +7,7 @@ use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
 use crate::data::{DataError, DenseTurn, Observation, PointSampling};
 use crate::geometry::bounds::TABLE_TOP;
 use crate::geometry::{Pose, SceneBounds};
+use crate::model::semantic::taps::Pixel;
 
 /// Points a dense policy sees (the paper's 1,200).
 pub const DENSE_POINTS: usize = 1200;
@@ -66,6 +67,37 @@ pub fn from_end_effector(gripper: &Pose, q: [f64; 3]) -> [f64; 3] {
     gripper.apply(q.map(|c| c / UNITS_PER_METRE))
 }
 
+/// The cameras of `obs` (indices into its camera list, in its order) that are named in `cameras`:
+/// the ones a dense policy reads. The error names the observation when none is.
+pub fn dense_cameras(obs: &Observation, cameras: &[&str]) -> Result<Vec<usize>, DataError> {
+    let seen: Vec<usize> = (0..obs.cameras.len())
+        .filter(|&i| cameras.contains(&obs.cameras[i].name.as_str()))
+        .collect();
+    if seen.is_empty() {
+        let names: Vec<&str> = obs.cameras.iter().map(|c| c.name.as_str()).collect();
+        return Err(DataError::Field {
+            file: obs.label.clone(),
+            field: "cameras".into(),
+            reason: format!("has {names:?}, none of {cameras:?} that dense control reads"),
+        });
+    }
+    Ok(seen)
+}
+
+/// The pixels of a cloud taken from the cameras `seen` (`cloud.pixel`: the camera's index in the
+/// observation, the pixel's index), the camera given by its position among `seen` instead: what
+/// the semantic taps read from the maps of those cameras alone. A pixel of another camera cannot
+/// come from [`dense_points`]; it would read the first camera.
+pub fn seen_pixels(pixels: &[Pixel], seen: &[usize]) -> Vec<Pixel> {
+    pixels
+        .iter()
+        .map(|&(camera, pixel)| {
+            let at = seen.iter().position(|&c| c == usize::from(camera)).unwrap_or(0);
+            (at as u8, pixel)
+        })
+        .collect()
+}
+
 /// The network's points of `obs` under dense control: the cameras named in `cameras` (the
 /// others ignored), cropped to `bounds`, sampled, in the end-effector frame of the observation's
 /// gripper pose, normals turned into it (`cloud` stays in world metres for the viewer).
@@ -78,17 +110,7 @@ pub fn dense_points(
     bounds: &SceneBounds,
     sampling: &PointSampling,
 ) -> Result<NetworkPoints, DataError> {
-    let seen: Vec<usize> = (0..obs.cameras.len())
-        .filter(|&i| cameras.contains(&obs.cameras[i].name.as_str()))
-        .collect();
-    if seen.is_empty() {
-        let names: Vec<&str> = obs.cameras.iter().map(|c| c.name.as_str()).collect();
-        return Err(DataError::Field {
-            file: obs.label.clone(),
-            field: "cameras".into(),
-            reason: format!("has {names:?}, none of {cameras:?} that dense control reads"),
-        });
-    }
+    let seen = dense_cameras(obs, cameras)?;
     let source = PointSource::Cameras { obs, cameras: &seen };
     let mut points = preprocess(source, bounds, sampling, Perturb::default())?;
     let gripper = obs.gripper_pose;

@@ -3,16 +3,22 @@
 //! behind it for the viewer (the cloud, the direction weights, each point's target). As the keyframe
 //! [`super::Policy`], one core reads the network back asynchronously ([`DensePolicy::act_async`], as
 //! WebGPU in the browser requires) and the synchronous call drives it to its end ([`read_sync`]).
+//! With the semantic branch the frozen trunk reads the front and wrist cameras' images each step.
 
 use super::config::{Control, PolicyConfig};
-use super::dense_input::{dense_points, from_end_effector, rotation_unit_radians};
+use super::dense_input::{
+    dense_cameras, dense_points, from_end_effector, rotation_unit_radians, seen_pixels,
+};
 use super::predict::read_sync;
 use super::prediction::PolicyError;
+use super::preprocess::NetworkPoints;
+use super::semantic_input::{camera_images, camera_maps};
 use crate::data::{
     DENSE_CAMERAS, DeltaAction, MAX_STEP_METRES, MAX_STEP_RADIANS, Observation, PointCloud,
 };
+use crate::model::semantic::PixelTaps;
 use crate::model::weights::{LoadReport, load_dense_weights, save_dense_weights};
-use crate::model::{BatchArrays, ModelError, NetworkInput, SgrV2Dense};
+use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource, SgrV2Dense};
 use burn::prelude::*;
 use web_time::Instant;
 
@@ -28,7 +34,7 @@ pub struct DensePrediction {
     /// Each point's target `p_i + Δp_i`, back in the world frame (metres): its vote for where the
     /// gripper heads.
     pub targets: Vec<[f64; 3]>,
-    /// The network's time (ms), until its outputs were read back.
+    /// The network's time (ms), the semantic trunk's included, until its outputs were read back.
     pub network_ms: f64,
 }
 
@@ -87,6 +93,26 @@ impl DensePolicy {
         save_dense_weights(&self.model)
     }
 
+    /// With the semantic branch: the trunk's maps of the dense cameras' images and the taps of
+    /// `points`' pixels.
+    fn semantic_maps(
+        &self,
+        obs: &Observation,
+        points: &NetworkPoints,
+    ) -> Result<Option<(Tensor<4>, PixelTaps)>, PolicyError> {
+        if self.config.network.semantic_encoder.is_none() {
+            return Ok(None);
+        }
+        let seen = dense_cameras(obs, &DENSE_CAMERAS)?;
+        let images = camera_images(obs, &seen, false, &self.device)?; // [cameras, 3, H, W]
+        let [cameras, _, height, width] = images.dims();
+        let maps = camera_maps(&self.model, images)?; // [cameras, C, h, w]
+        let [_, _, h, w] = maps.dims();
+        let pixels = seen_pixels(&points.cloud.pixel, &seen);
+        let taps = PixelTaps::new(&pixels, 1, cameras, [height, width], [h, w])?;
+        Ok(Some((maps, taps)))
+    }
+
     /// The next step's action from `obs` (synchronous reads: the CPU backend, or native wgpu).
     pub fn act(&self, obs: &Observation) -> Result<DensePrediction, PolicyError> {
         read_sync(self.act_async(obs))
@@ -96,9 +122,13 @@ impl DensePolicy {
     pub async fn act_async(&self, obs: &Observation) -> Result<DensePrediction, PolicyError> {
         let config = &self.config;
         let points = dense_points(obs, &DENSE_CAMERAS, &config.bounds, &config.sampling)?;
-        let arrays = BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &[0.0; 4]);
-        let input = NetworkInput::from_arrays(&config.network, &arrays, &self.device)?;
         let t = Instant::now();
+        let semantic = self.semantic_maps(obs, &points)?;
+        let mut arrays =
+            BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &[0.0; 4]);
+        arrays.semantic =
+            semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps));
+        let input = NetworkInput::from_arrays(&config.network, &arrays, &self.device)?;
         let out = self.model.forward(&input);
         let direction = floats(out.direction).await?;
         let magnitude =

@@ -7,7 +7,7 @@ use super::config::{Control, PolicyConfig};
 use super::prediction::{PolicyError, Prediction, StageTimings};
 use super::preprocess::{NetworkPoints, Perturb, PointSource, preprocess};
 use super::semantic_colours::principal_colours;
-use super::semantic_input::{camera_images, camera_maps};
+use super::semantic_input::{all_cameras, camera_images, camera_maps};
 use crate::data::{KeyframeAction, Observation, PointCloud, proprioception};
 use crate::geometry::RotationBins;
 use crate::model::semantic::PixelTaps;
@@ -234,7 +234,7 @@ impl Policy {
                 }));
             }
         };
-        let images = camera_images(observation, false, &self.device)?; // [cameras, 3, H, W]
+        let images = camera_images(observation, &all_cameras(observation), false, &self.device)?; // [cameras, 3, H, W]
         let [cameras, _, height, width] = images.dims();
         let maps = camera_maps(&self.model, images)?;
         let [_, _, h, w] = maps.dims();

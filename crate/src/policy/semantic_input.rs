@@ -5,21 +5,23 @@
 use super::clip_input::clip_input;
 use super::imagenet::normalize_signed;
 use crate::data::Observation;
-use crate::model::semantic::SemanticEncoder;
-use crate::model::{ModelError, SgrV2};
+use crate::model::ModelError;
+use crate::model::semantic::{SemanticEncoder, SemanticNetwork};
 use burn::prelude::*;
 
-/// The cameras' images of `observation`, in its camera order, on `[-1, 1]` (`u8 / 255 * 2 - 1`);
-/// all 0 when `blank` (colour drop). Fails unless every camera has the first one's size.
+/// The images of `observation`'s cameras `cameras` (indices into its camera list, in that order)
+/// on `[-1, 1]` (`u8 / 255 * 2 - 1`); all 0 when `blank` (colour drop). Fails unless every camera
+/// has the first one's size.
 ///
 /// # Shapes
 /// `-> [cameras, 3, H, W]`.
 pub fn camera_images(
     observation: &Observation,
+    cameras: &[usize],
     blank: bool,
     device: &Device,
 ) -> Result<Tensor<4>, ModelError> {
-    let cameras = &observation.cameras;
+    let cameras: Vec<_> = cameras.iter().filter_map(|&i| observation.cameras.get(i)).collect();
     let (width, height) = cameras.first().map_or((0, 0), |c| (c.rgb.width, c.rgb.height));
     let pixels = width as usize * height as usize;
     let odd = cameras.iter().find(|c| (c.rgb.width, c.rgb.height) != (width, height));
@@ -80,14 +82,22 @@ pub fn trunk_input(encoder: SemanticEncoder, images: Tensor<4>) -> Tensor<4> {
     }
 }
 
+/// Every camera of `observation`, by index: what the keyframe network reads.
+pub fn all_cameras(observation: &Observation) -> Vec<usize> {
+    (0..observation.cameras.len()).collect()
+}
+
 /// The frozen trunk's maps of camera images on `[-1, 1]`, through the preprocessing of `model`'s
 /// own encoder: what the semantic projection reads. Run it on a backend without autodiff (the
 /// trunk then stays in eval mode, as the authors run it).
 ///
 /// # Shapes
 /// `images: [B * cameras, 3, H, W]` -> `[B * cameras, C, h, w]`.
-pub fn camera_maps(model: &SgrV2, images: Tensor<4>) -> Result<Tensor<4>, ModelError> {
-    let encoder = model.config.semantic_encoder.ok_or_else(|| ModelError::Config {
+pub fn camera_maps(
+    model: &impl SemanticNetwork,
+    images: Tensor<4>,
+) -> Result<Tensor<4>, ModelError> {
+    let encoder = model.semantic_encoder().ok_or_else(|| ModelError::Config {
         field: "semantic_encoder".into(),
         value: "null".into(),
         reason: "this network has no semantic trunk to run".into(),

@@ -50,6 +50,11 @@ pub struct Augmentation {
     // (docs/studies/rotation.md, section 24). Only for tasks whose expert is mirror-symmetric.
     #[serde(default)]
     pub mirror: f64,
+    /// Probability of zeroing a sample's semantic features, its colours kept (the paper's feature
+    /// drop: 0 in keyframe control, 0.4 in dense control; older configurations: 0). Only with the
+    /// semantic branch, and only dense training draws it.
+    #[serde(default)]
+    pub feature_drop: f64,
 }
 
 impl Default for Augmentation {
@@ -62,6 +67,7 @@ impl Default for Augmentation {
             label_yaw: ExpertYaw::Turns,
             whole_demo_in_bounds: false,
             mirror: 0.0,
+            feature_drop: 0.0,
         }
     }
 }
@@ -77,6 +83,7 @@ impl Augmentation {
             label_yaw: ExpertYaw::Turns,
             whole_demo_in_bounds: false,
             mirror: 0.0,
+            feature_drop: 0.0,
         }
     }
 }

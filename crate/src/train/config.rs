@@ -72,7 +72,8 @@ impl TrainConfig {
 
     /// The paper's dense-control recipe for `policy` (its table of hyper-parameters): 100,000 steps
     /// of batch 16, lr 0.0003, weight decay 1e-6, no warm-up, a cosine schedule, dense supervision,
-    /// no colour drop, no SE(3) perturbation and no demo augmentation (every frame is a sample);
+    /// no colour drop, no SE(3) perturbation and no demo augmentation (every frame is a sample),
+    /// feature drop 0.4 (with the semantic branch);
     /// a checkpoint every 4,000 steps, so that the last 5 span the last fifth as in keyframe control.
     pub fn dense_paper(policy: PolicyConfig) -> Self {
         Self {
@@ -81,7 +82,7 @@ impl TrainConfig {
             warmup: 0,
             checkpoint_every: 4000,
             demo_augmentation: false,
-            augmentation: Augmentation::none(),
+            augmentation: Augmentation { feature_drop: 0.4, ..Augmentation::none() },
             ..Self::authors(policy)
         }
     }
@@ -118,6 +119,10 @@ impl TrainConfig {
         }
         if !(0.0..=1.0).contains(&a.colour_drop) {
             return bad("augmentation.colour_drop", a.colour_drop.to_string(), "must be in [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&a.feature_drop) {
+            let value = a.feature_drop.to_string();
+            return bad("augmentation.feature_drop", value, "must be in [0, 1]");
         }
         if !(0.0..=1.0).contains(&a.mirror) {
             return bad("augmentation.mirror", a.mirror.to_string(), "must be in [0, 1]");

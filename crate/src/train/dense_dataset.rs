@@ -1,15 +1,19 @@
 //! Dense control's training examples: every frame of a demonstration but the last, its front and
 //! wrist cameras' cloud in the end-effector frame ([`crate::policy::dense_input`]), paired with the
 //! motion to the next frame ([`crate::data::dense_actions`]). No SE(3) perturbation and no colour
-//! drop (the paper's dense settings); the random subset of the down-sampling differs per draw.
+//! drop (the paper's dense settings); the random subset of the down-sampling differs per draw, and
+//! with the semantic branch feature drop may zero a sample's semantic features
+//! ([`super::dense_trainer`] draws it).
 
 use super::dense_loss::DenseTarget;
+use crate::data::Observation;
 use crate::data::{
     DENSE_CAMERAS, DataError, DeltaAction, DenseTurn, Episode, MAX_STEP_METRES, PointSampling,
     dense_labels,
 };
 use crate::geometry::SceneBounds;
-use crate::policy::dense_input::{dense_points, rotation_unit_radians};
+use crate::model::semantic::taps::Pixel;
+use crate::policy::dense_input::{dense_cameras, dense_points, rotation_unit_radians, seen_pixels};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -22,6 +26,12 @@ pub struct DenseExample {
     pub rgb: Vec<f32>,
     /// `[N, 3]` surface normals in the end-effector frame.
     pub normal: Vec<f32>,
+    /// Its sample (an index into [`DenseTrainingSet::frames`]).
+    pub sample: usize,
+    /// `[N]` the points' pixels, the camera by its position among the dense cameras.
+    pub pixels: Vec<Pixel>,
+    /// Whether feature drop zeroes its semantic features.
+    pub semantic_dropped: bool,
     /// The target.
     pub target: DenseTarget,
 }
@@ -80,6 +90,18 @@ impl DenseTrainingSet {
         &self.episodes
     }
 
+    /// Every sample's frame and the cameras of it a dense policy reads, in sample order (what the
+    /// semantic cache is made from).
+    pub fn frames(&self) -> Result<Vec<(&Observation, Vec<usize>)>, DataError> {
+        self.samples
+            .iter()
+            .map(|&(e, f, _)| {
+                let obs = &self.episodes[e].frames[f];
+                Ok((obs, dense_cameras(obs, &DENSE_CAMERAS)?))
+            })
+            .collect()
+    }
+
     /// Builds sample `i` with `sampling` (its seed is ignored: `rng` draws one).
     pub fn example(
         &self,
@@ -91,6 +113,15 @@ impl DenseTrainingSet {
         let obs = &self.episodes[e].frames[f];
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
         let points = dense_points(obs, &DENSE_CAMERAS, &self.bounds, &seeded)?;
-        Ok(DenseExample { xyz: points.xyz, rgb: points.rgb, normal: points.normal, target })
+        let pixels = seen_pixels(&points.cloud.pixel, &dense_cameras(obs, &DENSE_CAMERAS)?);
+        Ok(DenseExample {
+            xyz: points.xyz,
+            rgb: points.rgb,
+            normal: points.normal,
+            sample: i,
+            pixels,
+            semantic_dropped: false,
+            target,
+        })
     }
 }

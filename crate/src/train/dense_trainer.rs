@@ -1,7 +1,9 @@
 //! Dense control's training loop: batches of [`DenseTrainingSet`] examples, [`dense_loss`], AdamW
 //! on the schedule of the [`TrainConfig`] (the paper's: lr 0.0003, no warm-up, cosine), the next
 //! batch built on a second thread from the same random stream, checkpoints and `--resume` in the
-//! run folder's layout ([`super::run_folder`]), one [`DenseStepLog`] a step in `log.jsonl`.
+//! run folder's layout ([`super::run_folder`]), one [`DenseStepLog`] a step in `log.jsonl`. With
+//! the semantic branch the frozen trunk's maps of every sample are computed once
+//! ([`SemanticCache`]) and feature drop zeroes a drawn sample's semantic features.
 
 use super::config::TrainConfig;
 use super::dense_dataset::{DenseExample, DenseTrainingSet};
@@ -9,11 +11,12 @@ use super::dense_loss::{DenseTarget, DenseTargets, dense_loss};
 use super::error::{TrainError, io};
 use super::run_folder::{checkpoint_dir, checkpoints, resume_state, save_checkpoint};
 use super::run_loop::{RunLog, prefetch, write_settings};
+use super::semantic_cache::{CachedCloud, SemanticCache};
 use super::trainer::scalar;
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
 use crate::model::weights::{load_dense_weights, save_dense_weights};
-use crate::model::{BatchArrays, NetworkInput, SgrV2Dense};
+use crate::model::{BatchArrays, NetworkInput, SemanticSource, SgrV2Dense};
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
@@ -72,23 +75,46 @@ fn draw_batch(
     sampling: &PointSampling,
     rng: &mut ChaCha8Rng,
 ) -> Result<Batch, TrainError> {
+    // NOTE: feature drop is drawn per sample after its cloud, and only where there are semantic
+    // features to drop, so a run without the branch draws the same stream as before it existed.
+    let feature_drop = match config.policy.network.semantic_channels {
+        Some(_) => config.augmentation.feature_drop,
+        None => 0.0,
+    };
     let examples = (0..config.batch)
         .map(|_| {
             let i = rng.random_range(0..set.len());
-            set.example(i, sampling, rng)
+            let mut example = set.example(i, sampling, rng)?;
+            example.semantic_dropped = feature_drop > 0.0 && rng.random_bool(feature_drop);
+            Ok(example)
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>, TrainError>>()?;
     let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
     let plans = NetworkInput::plans(&config.policy.network, examples.len(), &xyz)?;
     Ok(Batch { examples, xyz, plans, rng: rng.clone() })
 }
 
+/// Stacks a batch into the network's input (with the semantic trunk's cached maps and the feature
+/// drop's keep mask, for a network with the semantic branch) and the targets.
 fn batch_tensors(
     batch: &Batch,
     config: &TrainConfig,
+    semantic: Option<&SemanticCache>,
     device: &Device,
 ) -> Result<(NetworkInput, DenseTargets), TrainError> {
     let b = batch.examples.len();
+    let semantic = match semantic {
+        Some(cache) => {
+            // Colour drop is 0 in dense control: no sample's images are blanked.
+            let clouds: Vec<CachedCloud<'_>> = batch
+                .examples
+                .iter()
+                .map(|e| CachedCloud { sample: e.sample, blank: false, pixels: &e.pixels })
+                .collect();
+            Some(cache.batch(&clouds, device)?)
+        }
+        None => None,
+    };
     let rgb: Vec<f32> = batch.examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let normal: Vec<f32> = batch.examples.iter().flat_map(|e| e.normal.iter().copied()).collect();
     // The dense network reads no proprioception; the input's slot is filled with zeros.
@@ -99,9 +125,15 @@ fn batch_tensors(
         rgb: &rgb,
         normal: Some(&normal),
         proprio: &proprio,
-        semantic: None,
+        semantic: semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
     };
-    let input = NetworkInput::with_plans(&config.policy.network, &arrays, &batch.plans, device)?;
+    let mut input =
+        NetworkInput::with_plans(&config.policy.network, &arrays, &batch.plans, device)?;
+    if semantic.is_some() {
+        let keep: Vec<f32> =
+            batch.examples.iter().map(|e| if e.semantic_dropped { 0.0 } else { 1.0 }).collect();
+        input.semantic_keep = Some(Tensor::from_data(TensorData::new(keep, [b, 1, 1]), device));
+    }
     let targets: Vec<DenseTarget> = batch.examples.iter().map(|e| e.target).collect();
     Ok((input, DenseTargets::new(&targets, device)))
 }
@@ -125,6 +157,13 @@ pub fn train_dense(
     let device = backend.clone().autodiff();
     device.seed(config.seed);
     let mut model = config.policy.network.init_dense(&device)?;
+    let resuming = resume && checkpoints(run).last().is_some();
+    // A resumed run's trunk comes with the checkpoint's weights (the trunk never trains).
+    if let (false, Some(trunk), Some(path)) =
+        (resuming, model.semantic_model.as_mut(), &config.semantic_weights)
+    {
+        trunk.load_file(path)?;
+    }
     let mut optim =
         AdamWConfig::new().with_weight_decay(config.weight_decay as f32).with_epsilon(1e-8).init();
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
@@ -142,6 +181,11 @@ pub fn train_dense(
         (rng, log, start) = (resumed_rng, resumed_log, step);
     }
     let mut log_file = RunLog::create(run, &log)?;
+    // As in keyframe training, the trunk's maps are computed once, on the inner backend.
+    let semantic = match config.policy.network.semantic_encoder {
+        Some(_) => Some(SemanticCache::new(&model.valid(), set.frames()?.into_iter(), &backend)?),
+        None => None,
+    };
     let sampling = PointSampling { seed: None, ..config.policy.sampling };
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
@@ -152,7 +196,7 @@ pub fn train_dense(
         });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
-            let (input, targets) = batch_tensors(&batch, config, &device)?;
+            let (input, targets) = batch_tensors(&batch, config, semantic.as_ref(), &device)?;
             let l = dense_loss(&model.forward(&input), &targets, config.dense);
             let lr = config.learning_rate(step);
             let line = DenseStepLog {
@@ -220,6 +264,26 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("sgrv2-dense-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         dir
+    }
+
+    #[test]
+    fn feature_drop_takes_its_share_of_samples_and_none_without_the_semantic_branch() {
+        let set = set();
+        let draws = |config: &TrainConfig| {
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            let sampling = config.policy.sampling;
+            let dropped: Vec<bool> = (0..100)
+                .flat_map(|_| draw_batch(config, &set, &sampling, &mut rng).unwrap().examples)
+                .map(|e| e.semantic_dropped)
+                .collect();
+            dropped.iter().filter(|&&d| d).count() as f64 / dropped.len() as f64
+        };
+        let mut semantic = short_run(1);
+        semantic.policy.network = semantic.policy.network.clone().with_semantic_features();
+        assert_eq!(semantic.augmentation.feature_drop, 0.4);
+        let rate = draws(&semantic);
+        assert!((rate - 0.4).abs() < 0.1, "{rate} of 200 samples dropped");
+        assert_eq!(draws(&short_run(1)), 0.0);
     }
 
     #[test]

@@ -10,11 +10,12 @@ use super::error::{TrainError, io};
 use super::loss::{RotationClasses, Targets, loss};
 use super::run_folder::{StepLog, checkpoint_dir, checkpoints, resume_state, save_checkpoint};
 use super::run_loop::{RunLog, prefetch, write_settings};
-use super::semantic_cache::SemanticCache;
+use super::semantic_cache::{CachedCloud, SemanticCache};
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
 use crate::model::weights::{load_weights_file, save_weights};
 use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource};
+use crate::policy::semantic_input::all_cameras;
 use crate::policy::{Policy, PolicyConfig};
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
@@ -81,7 +82,11 @@ fn batch_tensors(
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let normal: Vec<f32> = examples.iter().flat_map(|e| e.normal.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
-    let semantic = semantic.map(|cache| cache.batch(examples, device)).transpose()?;
+    let clouds: Vec<CachedCloud<'_>> = examples
+        .iter()
+        .map(|e| CachedCloud { sample: e.sample, blank: e.colour_dropped, pixels: &e.pixels })
+        .collect();
+    let semantic = semantic.map(|cache| cache.batch(&clouds, device)).transpose()?;
     let arrays = BatchArrays {
         batch: b,
         xyz: &batch.xyz,
@@ -174,7 +179,13 @@ pub fn train_on(
     // NOTE: the trunk's maps come from the weights just loaded (or resumed, which are the same:
     // the trunk never trains), computed once on the inner backend, in eval mode.
     let semantic = match config.policy.network.semantic_encoder {
-        Some(_) => Some(SemanticCache::new(&model.valid(), set, backend)?),
+        Some(_) => {
+            let frames = set.samples().iter().map(|(e, sample)| {
+                let observation = &set.episodes()[*e].frames[sample.frame];
+                (observation, all_cameras(observation))
+            });
+            Some(SemanticCache::new(&model.valid(), frames, backend)?)
+        }
         None => None,
     };
     let sampling = PointSampling { seed: None, ..config.policy.sampling };

@@ -16,7 +16,7 @@ use sgrv2::model::semantic::PixelTaps;
 use sgrv2::model::semantic::mobilenet_v2::{MobileNetV2, block_channels};
 use sgrv2::model::semantic::torchvision_weights::load_pth_file;
 use sgrv2::policy::imagenet::normalize_signed;
-use sgrv2::policy::semantic_input::camera_images;
+use sgrv2::policy::semantic_input::{all_cameras, camera_images};
 use sgrv2::policy::{Perturb, PointSource, PolicyConfig, preprocess};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -68,7 +68,7 @@ fn scene_points(
     let pixels = &sampled.cloud.pixel;
     let labels = pixels.iter().map(|&p| study.hit(p).unwrap_or(objects)).collect();
     let mut features = vec![sampled.rgb.chunks_exact(3).map(<[f32]>::to_vec).collect()];
-    let images = camera_images(&study.obs, false, device)?; // [cameras, 3, H, W]
+    let images = camera_images(&study.obs, &all_cameras(&study.obs), false, device)?; // [cameras, 3, H, W]
     let [cameras, _, height, width] = images.dims();
     for map in trunk.features(normalize_signed(images), layers)? {
         let [_, c, h, w] = map.dims();

@@ -41,9 +41,10 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     pub(super) heldout: u64,
     /// With the semantic branch of this frozen 2-D encoder (`mobilenet_v2`): the run is
-    /// `<runs>/<task>_<encoder>` and the model `<models>/<task>_<encoder>`, beside the geometric one.
+    /// `<runs>/<task>_<encoder>` and the model `<models>/<task>_<encoder>` (`<task>_dense_<encoder>`
+    /// with `--control dense`), beside the geometric one.
     #[arg(long, value_name = "ENCODER")]
-    semantic: Option<String>,
+    pub(super) semantic: Option<String>,
     /// The control mode: `dense` trains the dense-control model, `<runs>/<task>_dense` and
     /// `<models>/<task>_dense`.
     #[arg(long, value_enum, default_value_t = ControlArg::Keyframe)]
@@ -160,6 +161,21 @@ impl CardFigures {
     }
 }
 
+/// A card's words for `network`'s semantic branch, `None` without one.
+pub fn semantic_branch(network: &sgrv2::model::SgrV2Config) -> Option<String> {
+    match (network.semantic_encoder, network.semantic_channels) {
+        (Some(SemanticEncoder::MobileNetV2 { layer }), Some(channels)) => Some(format!(
+            "frozen ImageNet MobileNetV2 `features[0 ..= {layer}]` (torchvision's weights, \
+             `mobilenet_v2-b0353104.pth`), its map projected to {channels} channels, read at each \
+             point's pixel and fused after stage 2"
+        )),
+        (Some(SemanticEncoder::Clip), Some(channels)) => Some(format!(
+            "frozen CLIP ResNet-50 layer 4, projected to {channels} channels, fused after stage 2"
+        )),
+        _ => None,
+    }
+}
+
 /// The card of a shipped model.
 fn card(
     task: &str,
@@ -178,17 +194,7 @@ fn card(
     let offline = &m.policies[0].offline;
     let mut s = String::new();
     let network = &config.policy.network;
-    let branch = match (network.semantic_encoder, network.semantic_channels) {
-        (Some(SemanticEncoder::MobileNetV2 { layer }), Some(channels)) => Some(format!(
-            "frozen ImageNet MobileNetV2 `features[0 ..= {layer}]` (torchvision's weights, \
-             `mobilenet_v2-b0353104.pth`), its map projected to {channels} channels, read at each \
-             point's pixel and fused after stage 2"
-        )),
-        (Some(SemanticEncoder::Clip), Some(channels)) => Some(format!(
-            "frozen CLIP ResNet-50 layer 4, projected to {channels} channels, fused after stage 2"
-        )),
-        _ => None,
-    };
+    let branch = semantic_branch(network);
     let with = if branch.is_some() { " with the semantic branch" } else { "" };
     writeln!(s, "# {task}: SGRv2 `{}`{with} trained on 5 demonstrations\n", network.name)?;
     writeln!(s, "Task: {description}.\n")?;
@@ -319,9 +325,6 @@ fn card(
 pub fn run(args: &Args) -> anyhow::Result<()> {
     crate::options::task(&args.task)?;
     if args.control == ControlArg::Dense {
-        if args.semantic.is_some() {
-            anyhow::bail!("--control dense: dense control trains without the semantic branch");
-        }
         return super::ship_dense::run(args);
     }
     let name = match &args.semantic {

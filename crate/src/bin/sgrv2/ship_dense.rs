@@ -1,8 +1,9 @@
-//! `sgrv2 ship --task T --control dense`: trains a suite task's dense-control model with the shipped
-//! dense settings (or finishes the run already in `runs/T_dense`; first the DAgger rounds'
-//! runs, `runs/T_dense_round<k>`, where the task has them), evaluates it — closed loop on 50
-//! fresh seeds, the paper's mean over the last 5 checkpoints, offline errors on held-out
-//! demonstrations, the random-action rate on 100 seeds — and writes `models/T_dense/`:
+//! `sgrv2 ship --task T --control dense [--semantic E]`: trains a suite task's dense-control model
+//! with the shipped dense settings (or finishes the run already in `runs/T_dense`, `runs/T_dense_E`
+//! with the semantic branch; first the DAgger rounds' runs, `runs/T_dense[_E]_round<k>`, where the
+//! task has them), evaluates it — closed loop on 50 fresh seeds, the paper's mean over the last 5
+//! checkpoints, offline errors on held-out demonstrations, the random-action rate on 100 seeds —
+//! and writes `models/T_dense[_E]/`:
 //! `config.json`, `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
 
 use super::eval::evaluate_dense_with_progress;
@@ -35,7 +36,7 @@ struct ShippedDenseEval {
 
 /// The card's words for the DAgger rounds in a run's `data.json` (empty without): each round's
 /// rollouts, and the wall time of each round's run in `runs`.
-fn dagger_data(rounds: &serde_json::Value, runs: &Path, task: &str) -> anyhow::Result<String> {
+fn dagger_data(rounds: &serde_json::Value, runs: &Path, name: &str) -> anyhow::Result<String> {
     let Some(rounds) = rounds.as_array().filter(|r| !r.is_empty()) else {
         return Ok(String::new());
     };
@@ -49,7 +50,7 @@ fn dagger_data(rounds: &serde_json::Value, runs: &Path, task: &str) -> anyhow::R
     for (k, round) in rounds.iter().enumerate() {
         let seeds = round["seeds"].as_array().map_or(&[][..], Vec::as_slice);
         let (first, last) = (seeds.first(), seeds.last());
-        let log: Vec<DenseStepLog> = read_log(&train::dense_round_run(runs, task, k))?;
+        let log: Vec<DenseStepLog> = read_log(&train::dense_round_run(runs, name, k))?;
         write!(
             s,
             " round {k}'s model (trained {:.0} s) on seeds {}-{} at beta {}, {} of {} succeeded, {} frames;",
@@ -75,6 +76,8 @@ fn card(
     hashes: &[(&str, String)],
 ) -> anyhow::Result<String> {
     let task = args.task.as_str();
+    let semantic = args.semantic.as_deref();
+    let name = train::dense_model_name(task, semantic);
     let config = std::fs::read_to_string(run.join("train_config.json"))?;
     let config: TrainConfig = serde_json::from_str(&config)?;
     let data: serde_json::Value =
@@ -85,9 +88,10 @@ fn card(
     let (m, last) = (&eval.model, &eval.last_5_checkpoints);
     let network = &config.policy.network;
     let mut s = String::new();
+    let with = if semantic.is_some() { " with the semantic branch" } else { "" };
     writeln!(
         s,
-        "# {task}: dense-control SGRv2 `{}` trained on {seeds} demonstrations\n",
+        "# {task}: dense-control SGRv2 `{}`{with} trained on {seeds} demonstrations\n",
         network.name
     )?;
     writeln!(s, "Task: {description}.\n")?;
@@ -96,8 +100,11 @@ fn card(
         s,
         "| training data | suite demonstrations, seeds 0-{}, every frame pair{} |",
         seeds.max(1) - 1,
-        dagger_data(&data["dagger"], &args.runs, task)?
+        dagger_data(&data["dagger"], &args.runs, &name)?
     )?;
+    if let Some(branch) = super::ship::semantic_branch(network) {
+        writeln!(s, "| semantic branch | {branch}, of the front and wrist cameras' images |")?;
+    }
     writeln!(
         s,
         "| control | one delta action a step (motion in the gripper's frame, shortened to {} cm and \
@@ -116,8 +123,17 @@ fn card(
     writeln!(
         s,
         "| recipe | {} steps of batch {}, AdamW lr {} (no warm-up, cosine), weight decay {}, loss \
-         betas {:?} (direction and magnitude, rotation, open, smoothness), no augmentation, seed {} |",
-        config.steps, config.batch, config.lr, config.weight_decay, BETA, config.seed
+         betas {:?} (direction and magnitude, rotation, open, smoothness), {}, seed {} |",
+        config.steps,
+        config.batch,
+        config.lr,
+        config.weight_decay,
+        BETA,
+        match network.semantic_channels {
+            Some(_) => format!("feature drop {}", config.augmentation.feature_drop),
+            None => "no augmentation".into(),
+        },
+        config.seed
     )?;
     CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;
     writeln!(
@@ -158,25 +174,34 @@ fn card(
     writeln!(s, "\n![loss curve](loss_curve.svg)\n")?;
     let argv = train::shipped_dense(
         task,
-        PathBuf::from("runs").join(format!("{task}_dense")),
+        semantic,
+        PathBuf::from("runs").join(&name),
         false,
         Default::default(),
     )
     .argv();
+    let flag = semantic.map_or(String::new(), |e| format!(" --semantic {e}"));
     writeln!(
         s,
-        "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task} --control dense\n```\n"
+        "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task} --control dense{flag}\n```\n"
     )?;
     let runs = Path::new("runs");
     let rounds: Vec<String> = (0..train::shipped_dense_dagger_rounds(task))
         .map(|k| {
-            let round = train::shipped_dense_dagger_round(task, runs, k, false, Default::default());
+            let round = train::shipped_dense_dagger_round(
+                task,
+                semantic,
+                runs,
+                k,
+                false,
+                Default::default(),
+            );
             format!("`sgrv2 {}`, ", round.argv().join(" "))
         })
         .collect();
     writeln!(
         s,
-        "which runs {}`sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{task}_dense --last 5`.",
+        "which runs {}`sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{name} --last 5`.",
         rounds.concat(),
         argv.join(" ")
     )?;
@@ -185,24 +210,29 @@ fn card(
 
 /// Runs `sgrv2 ship --control dense`.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let name = format!("{}_dense", args.task);
+    let semantic = args.semantic.as_deref();
+    if let Some(encoder) = semantic {
+        crate::options::semantic_encoder(encoder, None)?;
+    }
+    let name = train::dense_model_name(&args.task, semantic);
     let run = args.runs.join(&name);
     let trained = |run: &Path| run.join("model").join("model.safetensors").is_file();
     let rounds = train::shipped_dense_dagger_rounds(&args.task);
     for k in 0..rounds {
-        let round = train::dense_round_run(&args.runs, &args.task, k);
+        let round = train::dense_round_run(&args.runs, &name, k);
         if !trained(&round) {
             eprintln!("DAgger round {k} of {rounds}: {}", round.display());
             let resume = round.join("log.jsonl").is_file();
             let backend = args.backend.clone();
             train::run(&train::shipped_dense_dagger_round(
-                &args.task, &args.runs, k, resume, backend,
+                &args.task, semantic, &args.runs, k, resume, backend,
             ))?;
         }
     }
     if !trained(&run) {
         let resume = run.join("log.jsonl").is_file();
-        train::run(&train::shipped_dense(&args.task, run.clone(), resume, args.backend.clone()))?;
+        let backend = args.backend.clone();
+        train::run(&train::shipped_dense(&args.task, semantic, run.clone(), resume, backend))?;
     }
     let log: Vec<DenseStepLog> = read_log(&run)?;
     let wall = wall_seconds(log.iter().map(|l| l.seconds));

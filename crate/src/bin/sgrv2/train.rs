@@ -191,6 +191,10 @@ pub struct Args {
     /// Probability that a sample's colours are all set to 0 (authors: 0.4 for keyframe control).
     #[arg(long)]
     colour_drop: Option<f64>,
+    /// Probability that a sample's semantic features are all set to 0, its colours kept (dense
+    /// control with `--semantic`; authors: 0.4).
+    #[arg(long)]
+    feature_drop: Option<f64>,
     /// Temperature of the dense rotation / gripper / collision weights `softmax(-d / t)`, in
     /// normalized units (authors: 0.3).
     #[arg(long)]
@@ -267,6 +271,7 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         mirror: None,
         perturb_translation: None,
         colour_drop: None,
+        feature_drop: None,
         dense_temperature: None,
         yaw_label: YawLabel::Expert,
         out,
@@ -430,13 +435,29 @@ pub fn shipped_dense_demos(task: &str) -> u64 {
 // points (the sampler repeats points), and its model trained without the table reached 5 of 50
 // fresh seeds against 50 of 50 with it (offline direction error 10.5 against 3.1 degrees); on
 // push_button, cropping the table took the model from 15 to 30 of 50 (README, dense control).
-pub fn shipped_dense(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> Args {
+pub fn shipped_dense(
+    task: &str,
+    semantic: Option<&str>,
+    out: PathBuf,
+    resume: bool,
+    backend: BackendArg,
+) -> Args {
     let runs = out.parent().map(Path::to_path_buf).unwrap_or_default();
+    let name = dense_model_name(task, semantic);
     let dagger = (0..shipped_dense_dagger_rounds(task))
-        .map(|k| dense_round_run(&runs, task, k).join("model"))
+        .map(|k| dense_round_run(&runs, &name, k).join("model"))
         .collect();
     let steps = shipped_dense_final_steps(task);
-    Args { dagger, ..shipped_dense_recipe(task, steps, out, resume, backend) }
+    Args { dagger, ..shipped_dense_recipe(task, semantic, steps, out, resume, backend) }
+}
+
+/// The name of a task's shipped dense model (its folder in `models/` and its run in `runs/`):
+/// `<task>_dense`, or `<task>_dense_<encoder>` with the semantic branch.
+pub fn dense_model_name(task: &str, semantic: Option<&str>) -> String {
+    match semantic {
+        Some(encoder) => format!("{task}_dense_{encoder}"),
+        None => format!("{task}_dense"),
+    }
 }
 
 /// Training steps of a suite task's shipped dense model, after its DAgger rounds: 6,000 for
@@ -469,28 +490,34 @@ pub fn shipped_dense_dagger_rollouts(task: &str) -> u64 {
     if task == "stack_blocks" { 40 } else { DAGGER_ROLLOUTS }
 }
 
-/// The run folder of DAgger round `k` of a task's shipped dense model, in `runs`.
-pub fn dense_round_run(runs: &Path, task: &str, k: usize) -> PathBuf {
-    runs.join(format!("{task}_dense_round{k}"))
+/// The run folder of DAgger round `k` of the shipped dense model `name` ([`dense_model_name`]),
+/// in `runs`.
+pub fn dense_round_run(runs: &Path, name: &str, k: usize) -> PathBuf {
+    runs.join(format!("{name}_round{k}"))
 }
 
 /// The arguments of DAgger round `k` of a task's shipped dense model in `runs`: the shipped
 /// recipe with the rollouts of rounds 0 to `k - 1`.
 pub fn shipped_dense_dagger_round(
     task: &str,
+    semantic: Option<&str>,
     runs: &Path,
     k: usize,
     resume: bool,
     backend: BackendArg,
 ) -> Args {
-    let dagger = (0..k).map(|j| dense_round_run(runs, task, j).join("model")).collect();
-    let out = dense_round_run(runs, task, k);
-    Args { dagger, ..shipped_dense_recipe(task, shipped_dense_steps(task), out, resume, backend) }
+    let name = dense_model_name(task, semantic);
+    let dagger = (0..k).map(|j| dense_round_run(runs, &name, j).join("model")).collect();
+    let out = dense_round_run(runs, &name, k);
+    let steps = shipped_dense_steps(task);
+    Args { dagger, ..shipped_dense_recipe(task, semantic, steps, out, resume, backend) }
 }
 
-/// The shipped dense recipe for `steps` steps, without DAgger's rollouts.
+/// The shipped dense recipe for `steps` steps (with the semantic branch of `semantic`), without
+/// DAgger's rollouts.
 fn shipped_dense_recipe(
     task: &str,
+    semantic: Option<&str>,
     steps: usize,
     out: PathBuf,
     resume: bool,
@@ -507,6 +534,7 @@ fn shipped_dense_recipe(
         dagger_rollouts: shipped_dense_dagger_rollouts(task),
         normals: yaw_frame.map(|_| NormalEncoding::Harmonics),
         yaw_frame,
+        semantic: semantic.map(str::to_string),
         ..shipped_base(task, out, resume, backend)
     }
 }
@@ -591,6 +619,7 @@ impl Args {
             ("perturb-yaw", self.perturb_yaw),
             ("perturb-translation", self.perturb_translation),
             ("colour-drop", self.colour_drop),
+            ("feature-drop", self.feature_drop),
         ] {
             if let Some(value) = value {
                 flag(name, value.to_string());
@@ -686,19 +715,13 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
              (keyframe samples skip the motions and see the whole workspace)"
         );
     }
+    if args.feature_drop.is_some() {
+        anyhow::bail!(
+            "--feature-drop is a dense-control option (the paper's keyframe control has none)"
+        );
+    }
     let mut config = TrainConfig::authors(PolicyConfig::new(network));
-    config.semantic_weights = match (config.policy.network.semantic_encoder, &args.semantic_weights)
-    {
-        (_, Some(path)) => Some(path.clone()),
-        (Some(SemanticEncoder::MobileNetV2 { .. }), None) => {
-            Some(crate::options::fetched_asset(crate::options::MOBILENET_V2_WEIGHTS))
-        }
-        (Some(SemanticEncoder::Clip), None) => anyhow::bail!(
-            "--semantic clip: CLIP's weights cannot be fetched here; give the authors' in \
-             --semantic-weights (safetensors with `semantic_model.*`)"
-        ),
-        (None, None) => None,
-    };
+    config.semantic_weights = semantic_weights(args, &config)?;
     config.dense = args.ablation != Ablation::NoDense;
     config.seed = args.seed;
     if let Some(t) = args.dense_temperature {
@@ -735,14 +758,28 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     Ok(config)
 }
 
-/// The dense recipe with the overrides that apply to it (the augmentation and semantic options do
+/// The semantic trunk's pretrained weights: `--semantic-weights`, or MobileNetV2's fetched file.
+fn semantic_weights(args: &Args, config: &TrainConfig) -> anyhow::Result<Option<PathBuf>> {
+    Ok(match (config.policy.network.semantic_encoder, &args.semantic_weights) {
+        (_, Some(path)) => Some(path.clone()),
+        (Some(SemanticEncoder::MobileNetV2 { .. }), None) => {
+            Some(crate::options::fetched_asset(crate::options::MOBILENET_V2_WEIGHTS))
+        }
+        (Some(SemanticEncoder::Clip), None) => anyhow::bail!(
+            "--semantic clip: CLIP's weights cannot be fetched here; give the authors' in \
+             --semantic-weights (safetensors with `semantic_model.*`)"
+        ),
+        (None, None) => None,
+    })
+}
+
+/// The dense recipe with the overrides that apply to it (the SE(3) and colour augmentation do
 /// not: the paper's dense control has neither).
 fn dense_train_config(
     args: &Args,
     network: sgrv2::model::SgrV2Config,
 ) -> anyhow::Result<TrainConfig> {
-    if args.semantic.is_some()
-        || args.perturb_yaw.is_some()
+    if args.perturb_yaw.is_some()
         || args.whole_demo_in_bounds
         || args.mirror.is_some()
         || args.yaw_period.is_some()
@@ -750,9 +787,9 @@ fn dense_train_config(
         || args.colour_drop.is_some()
     {
         anyhow::bail!(
-            "--control dense: --semantic, --perturb-yaw, --whole-demo-in-bounds, --mirror, \
-             --yaw-period, --perturb-translation and --colour-drop \
-             are keyframe options (dense control trains without augmentation or the semantic branch)"
+            "--control dense: --perturb-yaw, --whole-demo-in-bounds, --mirror, --yaw-period, \
+             --perturb-translation and --colour-drop are keyframe options (dense control trains \
+             without SE(3) perturbation or colour drop)"
         );
     }
     let mut policy = PolicyConfig::dense(network.clone());
@@ -773,6 +810,15 @@ fn dense_train_config(
         policy.bounds.min[0] = sgrv2::policy::dense_input::DENSE_MIN_X_WITHOUT_BASE;
     }
     let mut config = TrainConfig::dense_paper(policy);
+    config.semantic_weights = semantic_weights(args, &config)?;
+    if let Some(p) = args.feature_drop {
+        if config.policy.network.semantic_channels.is_none() {
+            anyhow::bail!(
+                "--feature-drop {p}: feature drop zeroes the semantic branch's features; give --semantic"
+            );
+        }
+        config.augmentation.feature_drop = p;
+    }
     config.dense = args.ablation != Ablation::NoDense;
     config.seed = args.seed;
     config.steps = args.steps.unwrap_or(config.steps);
@@ -974,7 +1020,8 @@ mod tests {
 
     #[test]
     fn the_shipped_dense_command_line_is_the_dense_recipe_on_twenty_demonstrations() {
-        let args = shipped_dense("push_button", "runs/x".into(), false, BackendArg::default());
+        let args =
+            shipped_dense("push_button", None, "runs/x".into(), false, BackendArg::default());
         let argv = args.argv();
         assert_eq!(
             argv.join(" "),
@@ -991,11 +1038,13 @@ mod tests {
         assert_eq!((config.steps, config.batch, config.warmup), (3000, 8, 0));
         assert_eq!(config.lr, TrainConfig::dense_paper(config.policy.clone()).lr);
         assert_eq!(config.policy.bounds, sgrv2::policy::dense_input::dense_bounds());
-        let reach = shipped_dense("reach_target", "runs/r".into(), false, BackendArg::default());
+        let reach =
+            shipped_dense("reach_target", None, "runs/r".into(), false, BackendArg::default());
         assert!(reach.argv().contains(&"--keep-table".to_string()), "{:?}", reach.argv());
         let config = train_config(&reach).expect("a dense configuration");
         assert_eq!(config.policy.bounds, sgrv2::geometry::SceneBounds::RLBENCH);
-        let stack = shipped_dense("stack_blocks", "runs/s".into(), false, BackendArg::default());
+        let stack =
+            shipped_dense("stack_blocks", None, "runs/s".into(), false, BackendArg::default());
         let config = train_config(&stack).expect("a dense configuration");
         assert_eq!(config.policy.network.point_yaw_frame_degrees, Some(90.0));
         assert_eq!(stack.dagger, vec![Path::new("runs/stack_blocks_dense_round0/model")]);
@@ -1004,6 +1053,7 @@ mod tests {
         assert!(line.contains("--steps 6000 --batch 8 --checkpoint-every 240"), "{line}");
         let round = shipped_dense_dagger_round(
             "stack_blocks",
+            None,
             Path::new("runs"),
             0,
             false,
@@ -1013,17 +1063,44 @@ mod tests {
         assert!(reach.dagger.is_empty());
         // The cube tasks' models learn from a DAgger round's rollouts too: round 0's model, the
         // recipe on the demonstrations alone, in a run of its own.
-        let pick = shipped_dense("pick_and_lift", "runs/p".into(), false, BackendArg::default());
+        let pick =
+            shipped_dense("pick_and_lift", None, "runs/p".into(), false, BackendArg::default());
         let round = Path::new("runs/pick_and_lift_dense_round0");
         assert_eq!(pick.dagger, vec![round.join("model")]);
         let first = shipped_dense_dagger_round(
             "pick_and_lift",
+            None,
             Path::new("runs"),
             0,
             false,
             Default::default(),
         );
         assert_eq!((first.out.as_path(), first.dagger.len()), (round, 0));
+        // With the semantic branch the runs are the model's own, and the recipe has the paper's
+        // feature drop and the fetched ImageNet trunk.
+        let semantic = Some("mobilenet_v2");
+        let pick =
+            shipped_dense("pick_and_lift", semantic, "runs/q".into(), false, Default::default());
+        let round = Path::new("runs/pick_and_lift_dense_mobilenet_v2_round0");
+        assert_eq!(pick.dagger, vec![round.join("model")]);
+        let first = shipped_dense_dagger_round(
+            "pick_and_lift",
+            semantic,
+            Path::new("runs"),
+            0,
+            false,
+            Default::default(),
+        );
+        assert_eq!(first.out.as_path(), round);
+        let parsed = Train::try_parse_from(
+            ["sgrv2"].into_iter().chain(pick.argv()[1..].iter().map(|a| a.as_str())),
+        )
+        .expect("the rendered command line parses")
+        .args;
+        let config = train_config(&parsed).expect("a dense semantic configuration");
+        assert_eq!(config.augmentation.feature_drop, 0.4);
+        assert!(config.semantic_weights.is_some());
+        config.policy.network.init_dense(&burn::prelude::Device::flex()).expect("it builds");
         // No keyframe model's points or augmentation leak into a task's dense recipe: its command
         // line has the dense recipe's flags only, and it builds.
         let dense_flags = [
@@ -1046,7 +1123,8 @@ mod tests {
             "--dagger-beta",
         ];
         for task in sgrv2::sim::all_tasks() {
-            let args = shipped_dense(task.name(), "runs/d".into(), false, BackendArg::default());
+            let args =
+                shipped_dense(task.name(), None, "runs/d".into(), false, BackendArg::default());
             for flag in args.argv().iter().filter(|a| a.starts_with("--")) {
                 let allowed = dense_flags.contains(&flag.as_str());
                 assert!(allowed, "{}: {flag} in its dense command line", task.name());
