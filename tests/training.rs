@@ -117,6 +117,11 @@ fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
     assert!(err.contains("train_config.json") && err.contains("(lr differs)"), "{err}");
     let saved = std::fs::read_to_string(cut.join("train_config.json")).unwrap();
     assert!(saved.contains("\"lr\": 0.003"), "{saved}");
+    // A file saved before a setting existed resumes with that setting's default.
+    let mut older: serde_json::Value = serde_json::from_str(&saved).unwrap();
+    older["augmentation"].as_object_mut().unwrap().remove("feature_drop").unwrap();
+    std::fs::write(cut.join("train_config.json"), older.to_string()).unwrap();
+    train(&config, &set, &cut, true, |_| {}).expect("an older settings file resumes");
     // A different seed gives a different run.
     let other = scratch("other");
     let mut reseeded = config.clone();

@@ -1,7 +1,7 @@
 //! The geometry and data code compiled to WebAssembly and run in headless Chromium
 //! (`wasm-pack test --headless --chrome --release crate --test wasm_browser`): the RLBench importer on a
-//! real episode held as bytes in memory (as a dropped folder is), FPS, poses, and the policy on that
-//! episode.
+//! real episode held as bytes in memory (as a dropped folder is), FPS, poses, the policy on that
+//! episode, the task suite, and a dense policy with the semantic branch on a suite scene.
 //!
 //! The episode's files are embedded at build time from `../shared/rlbench` (read from there, never
 //! copied into the project).
@@ -140,4 +140,23 @@ fn the_task_suite_runs_in_the_browser() {
         }));
     }
     assert!(last.unwrap().success);
+}
+
+#[wasm_bindgen_test]
+fn a_dense_policy_with_the_semantic_branch_acts_in_the_browser() {
+    use burn::prelude::*;
+    use sgrv2::model::SgrV2Config;
+    use sgrv2::model::semantic::{MOBILENET_V2_LAYER, SemanticEncoder};
+    use sgrv2::policy::{DensePolicy, PolicyConfig};
+    use sgrv2::sim::{demonstrate, task_by_name};
+    let encoder = SemanticEncoder::MobileNetV2 { layer: MOBILENET_V2_LAYER };
+    let config = PolicyConfig::dense(SgrV2Config::tiny().with_semantic(encoder));
+    let policy = DensePolicy::new(config, &Device::flex()).unwrap();
+    let task = task_by_name("pick_and_lift").unwrap();
+    let observation = &demonstrate(task, 0).unwrap().episode.frames[0];
+    let step = policy.act(observation).unwrap();
+    assert_eq!(step.weights.len(), 1200);
+    assert!((step.weights.iter().sum::<f32>() - 1.0).abs() < 1e-3);
+    assert!(step.action.translation.iter().all(|c| c.is_finite()));
+    assert!(step.network_ms > 0.0);
 }

@@ -124,11 +124,13 @@ impl DensePolicy {
         let points = dense_points(obs, &DENSE_CAMERAS, &config.bounds, &config.sampling)?;
         let t = Instant::now();
         let semantic = self.semantic_maps(obs, &points)?;
+        let semantic_ms = t.elapsed().as_secs_f64() * 1e3;
         let mut arrays =
             BatchArrays::cloud(&points.xyz, &points.rgb, Some(&points.normal), &[0.0; 4]);
         arrays.semantic =
             semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps));
         let input = NetworkInput::from_arrays(&config.network, &arrays, &self.device)?;
+        let t = Instant::now();
         let out = self.model.forward(&input);
         let direction = floats(out.direction).await?;
         let magnitude =
@@ -146,7 +148,7 @@ impl DensePolicy {
         }
         .clipped(MAX_STEP_METRES, MAX_STEP_RADIANS);
         let targets = floats(out.point_targets).await?;
-        let network_ms = t.elapsed().as_secs_f64() * 1e3;
+        let network_ms = semantic_ms + t.elapsed().as_secs_f64() * 1e3;
         let gripper = obs.gripper_pose;
         Ok(DensePrediction {
             action,

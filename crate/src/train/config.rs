@@ -73,16 +73,17 @@ impl TrainConfig {
     /// The paper's dense-control recipe for `policy` (its table of hyper-parameters): 100,000 steps
     /// of batch 16, lr 0.0003, weight decay 1e-6, no warm-up, a cosine schedule, dense supervision,
     /// no colour drop, no SE(3) perturbation and no demo augmentation (every frame is a sample),
-    /// feature drop 0.4 (with the semantic branch);
+    /// feature drop 0.4 with the semantic branch (0 without: nothing to drop);
     /// a checkpoint every 4,000 steps, so that the last 5 span the last fifth as in keyframe control.
     pub fn dense_paper(policy: PolicyConfig) -> Self {
+        let feature_drop = if policy.network.semantic_encoder.is_some() { 0.4 } else { 0.0 };
         Self {
             steps: 100_000,
             lr: 0.0003,
             warmup: 0,
             checkpoint_every: 4000,
             demo_augmentation: false,
-            augmentation: Augmentation { feature_drop: 0.4, ..Augmentation::none() },
+            augmentation: Augmentation { feature_drop, ..Augmentation::none() },
             ..Self::authors(policy)
         }
     }

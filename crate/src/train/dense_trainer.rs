@@ -77,7 +77,7 @@ fn draw_batch(
 ) -> Result<Batch, TrainError> {
     // NOTE: feature drop is drawn per sample after its cloud, and only where there are semantic
     // features to drop, so a run without the branch draws the same stream as before it existed.
-    let feature_drop = match config.policy.network.semantic_channels {
+    let feature_drop = match config.policy.network.semantic_encoder {
         Some(_) => config.augmentation.feature_drop,
         None => 0.0,
     };
@@ -278,12 +278,17 @@ mod tests {
                 .collect();
             dropped.iter().filter(|&&d| d).count() as f64 / dropped.len() as f64
         };
-        let mut semantic = short_run(1);
-        semantic.policy.network = semantic.policy.network.clone().with_semantic_features();
+        let mut policy = short_run(1).policy;
+        let encoder = crate::model::semantic::SemanticEncoder::MobileNetV2 { layer: 6 };
+        policy.network = policy.network.clone().with_semantic(encoder);
+        let semantic = TrainConfig { batch: 2, ..TrainConfig::dense_paper(policy) };
         assert_eq!(semantic.augmentation.feature_drop, 0.4);
         let rate = draws(&semantic);
         assert!((rate - 0.4).abs() < 0.1, "{rate} of 200 samples dropped");
-        assert_eq!(draws(&short_run(1)), 0.0);
+        let mut plain = short_run(1);
+        assert_eq!(plain.augmentation.feature_drop, 0.0);
+        plain.augmentation.feature_drop = 0.4;
+        assert_eq!(draws(&plain), 0.0);
     }
 
     #[test]

@@ -23,7 +23,12 @@ pub(crate) fn write_settings(
     let path = run.join("train_config.json");
     let json = serde_json::to_string_pretty(config).map_err(|e| io(run, e))?;
     if resume && let Ok(text) = std::fs::read_to_string(&path) {
-        check_same_settings(&text, &json, &path)?;
+        // A file saved before a setting existed is read back with its default, as its run used it.
+        let saved = serde_json::from_str::<TrainConfig>(&text)
+            .ok()
+            .and_then(|c| serde_json::to_string(&c).ok())
+            .unwrap_or(text);
+        check_same_settings(&saved, &json, &path)?;
     }
     std::fs::write(&path, json).map_err(|e| io(&path, e))
 }

@@ -121,7 +121,8 @@ pub struct Args {
     /// Seed of the weights and the data order.
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u64,
-    /// Without the SE(3) perturbation and colour drop.
+    /// Without the SE(3) perturbation and colour drop (keyframe control), or feature drop (dense
+    /// control).
     #[arg(long)]
     no_augmentation: bool,
     /// Without demo augmentation (only frame 0 starts).
@@ -811,6 +812,9 @@ fn dense_train_config(
     }
     let mut config = TrainConfig::dense_paper(policy);
     config.semantic_weights = semantic_weights(args, &config)?;
+    if args.no_augmentation {
+        config.augmentation = Augmentation::none();
+    }
     if let Some(p) = args.feature_drop {
         if config.policy.network.semantic_channels.is_none() {
             anyhow::bail!(
