@@ -546,7 +546,13 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
             let folder = variant["model"].as_str().unwrap();
             match variant["control"].as_str().unwrap() {
                 "keyframe" => assert_eq!(variant["semantic"], "mobilenet_v2", "{folder}"),
-                "dense" => assert!(folder.ends_with("_dense/"), "{folder}"),
+                "dense" => {
+                    let suffix = match variant["semantic"].as_str() {
+                        Some(encoder) => format!("_dense_{encoder}/"),
+                        None => "_dense/".into(),
+                    };
+                    assert!(folder.ends_with(&suffix), "{folder}");
+                }
                 other => panic!("{folder}: control {other}"),
             }
             assert!(variant["name"].as_str().unwrap().starts_with(&format!("{name}_")));
@@ -568,6 +574,13 @@ fn site_bundles_every_model_with_a_sample_episode_the_importer_reads() {
             "slide_block_to_color_target_mobilenet_v2"
         ]
     );
+    let dense_semantic: Vec<&str> = tasks
+        .iter()
+        .flat_map(|t| t["variants"].as_array().unwrap())
+        .filter(|v| v["control"] == "dense" && v["semantic"].is_string())
+        .map(|v| v["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(dense_semantic, ["pick_and_lift_dense_mobilenet_v2"]);
     let out = sgrv2(&["site", "--out", d, "--models", m, "--default-task", "fly"]);
     assert!(String::from_utf8(out.stderr).unwrap().contains("--default-task fly"));
     std::fs::remove_dir_all(&dir).unwrap();
