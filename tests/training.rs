@@ -216,6 +216,19 @@ fn settings_that_cannot_train_are_refused_naming_the_field() {
     assert!(!run.exists(), "a refused run left a folder");
 }
 
+/// The tensors of a safetensors file whose names start with `prefix`, by name, with their bytes.
+fn named_tensors(bytes: &[u8], prefix: &str) -> Vec<(String, Vec<u8>)> {
+    let file = safetensors::SafeTensors::deserialize(bytes).unwrap();
+    let mut named: Vec<(String, Vec<u8>)> = file
+        .tensors()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with(prefix))
+        .map(|(name, view)| (name, view.data().to_vec()))
+        .collect();
+    named.sort();
+    named
+}
+
 #[test]
 fn a_semantic_run_trains_the_projection_and_leaves_the_imagenet_trunk_as_loaded() {
     use sgrv2::model::semantic::SemanticEncoder;
@@ -235,17 +248,8 @@ fn a_semantic_run_trains_the_projection_and_leaves_the_imagenet_trunk_as_loaded(
     let device = Device::flex();
     let mut fresh = config.policy.network.init(&device);
     fresh.semantic_model.as_mut().unwrap().load_file(&weights).unwrap();
-    let tensors = |m: &sgrv2::model::SgrV2, prefix: &str| -> Vec<(String, Vec<u8>)> {
-        let bytes = sgrv2::model::weights::save_weights(m).unwrap();
-        let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-        let mut named: Vec<(String, Vec<u8>)> = file
-            .tensors()
-            .into_iter()
-            .filter(|(name, _)| name.starts_with(prefix))
-            .map(|(name, view)| (name, view.data().to_vec()))
-            .collect();
-        named.sort();
-        named
+    let tensors = |m: &sgrv2::model::SgrV2, prefix: &str| {
+        named_tensors(&sgrv2::model::weights::save_weights(m).unwrap(), prefix)
     };
     let model = &trained.policy.model;
     let trunk = tensors(model, "semantic_model.");
@@ -288,17 +292,8 @@ fn a_dense_semantic_run_trains_the_projection_keeps_the_trunk_and_its_saved_poli
     let device = Device::flex();
     let mut fresh = config.policy.network.init_dense(&device).unwrap();
     fresh.semantic_model.as_mut().unwrap().load_file(&weights).unwrap();
-    let tensors = |m: &sgrv2::model::SgrV2Dense, prefix: &str| -> Vec<(String, Vec<u8>)> {
-        let bytes = save_dense_weights(m).unwrap();
-        let file = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-        let mut named: Vec<(String, Vec<u8>)> = file
-            .tensors()
-            .into_iter()
-            .filter(|(name, _)| name.starts_with(prefix))
-            .map(|(name, view)| (name, view.data().to_vec()))
-            .collect();
-        named.sort();
-        named
+    let tensors = |m: &sgrv2::model::SgrV2Dense, prefix: &str| {
+        named_tensors(&save_dense_weights(m).unwrap(), prefix)
     };
     let trunk = tensors(&trained.model, "semantic_model.");
     assert!(trunk.len() > 30, "{}", trunk.len());

@@ -978,6 +978,18 @@ mod tests {
         args: Args,
     }
 
+    /// The arguments `argv` (a rendered `train ...` command line) parses to.
+    fn parse(argv: &[String]) -> Args {
+        Train::try_parse_from(["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())))
+            .expect("the rendered command line parses")
+            .args
+    }
+
+    /// DAgger round 0 of `task`'s shipped dense model in `runs/`.
+    fn round0(task: &str, semantic: Option<&str>) -> Args {
+        shipped_dense_dagger_round(task, semantic, Path::new("runs"), 0, false, Default::default())
+    }
+
     #[test]
     fn a_shipped_command_line_parses_back_to_the_same_arguments() {
         let mut args = shipped("pick_and_lift", "runs/x".into(), true, BackendArg::default())
@@ -991,11 +1003,7 @@ mod tests {
         args.yaw_period = Some(90.0);
         args.mirror = Some(0.5);
         let argv = args.argv();
-        let parsed = Train::try_parse_from(
-            ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
-        )
-        .expect("the rendered command line parses")
-        .args;
+        let parsed = parse(&argv);
         assert_eq!(parsed.argv(), argv);
         assert_eq!(parsed.demos, 10);
         assert!(parsed.whole_demo_in_bounds);
@@ -1032,11 +1040,7 @@ mod tests {
             "train --control dense --task push_button --demos 20 --demo-seed 0 --preset tiny \
              --steps 3000 --batch 8 --checkpoint-every 120 --seed 0 --out runs/x"
         );
-        let parsed = Train::try_parse_from(
-            ["sgrv2"].into_iter().chain(argv[1..].iter().map(|a| a.as_str())),
-        )
-        .expect("the rendered command line parses")
-        .args;
+        let parsed = parse(&argv);
         let config = train_config(&parsed).expect("a dense configuration");
         assert_eq!(config.policy.control, sgrv2::policy::Control::Dense);
         assert_eq!((config.steps, config.batch, config.warmup), (3000, 8, 0));
@@ -1055,14 +1059,7 @@ mod tests {
         let line = stack.argv().join(" ");
         assert!(line.contains("--dagger-rollouts 40"), "{line}");
         assert!(line.contains("--steps 6000 --batch 8 --checkpoint-every 240"), "{line}");
-        let round = shipped_dense_dagger_round(
-            "stack_blocks",
-            None,
-            Path::new("runs"),
-            0,
-            false,
-            Default::default(),
-        );
+        let round = round0("stack_blocks", None);
         assert!(round.argv().join(" ").contains("--steps 3000 "), "{:?}", round.argv());
         assert!(reach.dagger.is_empty());
         // The cube tasks' models learn from a DAgger round's rollouts too: round 0's model, the
@@ -1071,14 +1068,7 @@ mod tests {
             shipped_dense("pick_and_lift", None, "runs/p".into(), false, BackendArg::default());
         let round = Path::new("runs/pick_and_lift_dense_round0");
         assert_eq!(pick.dagger, vec![round.join("model")]);
-        let first = shipped_dense_dagger_round(
-            "pick_and_lift",
-            None,
-            Path::new("runs"),
-            0,
-            false,
-            Default::default(),
-        );
+        let first = round0("pick_and_lift", None);
         assert_eq!((first.out.as_path(), first.dagger.len()), (round, 0));
         // With the semantic branch the runs are the model's own, and the recipe has the paper's
         // feature drop and the fetched ImageNet trunk.
@@ -1087,20 +1077,9 @@ mod tests {
             shipped_dense("pick_and_lift", semantic, "runs/q".into(), false, Default::default());
         let round = Path::new("runs/pick_and_lift_dense_mobilenet_v2_round0");
         assert_eq!(pick.dagger, vec![round.join("model")]);
-        let first = shipped_dense_dagger_round(
-            "pick_and_lift",
-            semantic,
-            Path::new("runs"),
-            0,
-            false,
-            Default::default(),
-        );
+        let first = round0("pick_and_lift", semantic);
         assert_eq!(first.out.as_path(), round);
-        let parsed = Train::try_parse_from(
-            ["sgrv2"].into_iter().chain(pick.argv()[1..].iter().map(|a| a.as_str())),
-        )
-        .expect("the rendered command line parses")
-        .args;
+        let parsed = parse(&pick.argv());
         let config = train_config(&parsed).expect("a dense semantic configuration");
         assert_eq!(config.augmentation.feature_drop, 0.4);
         assert!(config.semantic_weights.is_some());
