@@ -1,5 +1,5 @@
 //! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit
-//! (keyframe and dense control), a seed repeats its run, a semantic run (keyframe and dense) trains
+//! (keyframe and dense control, and with the batch split over two replicas), a seed repeats its run, a semantic run (keyframe and dense) trains
 //! the projection and leaves the pretrained trunk as loaded,
 //! and closed-loop evaluation separates a trained policy from an untrained one.
 //!
@@ -78,6 +78,33 @@ fn file(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// `whole`'s run cut off after its checkpoint at `step` (in a new folder `cut`), then resumed.
+fn cut_and_resume(
+    config: &TrainConfig,
+    set: &TrainingSet,
+    whole: &Path,
+    cut: &Path,
+    step: usize,
+) -> sgrv2::train::TrainedRun {
+    let checkpoint = format!("step_{step:06}");
+    std::fs::create_dir_all(cut.join("checkpoints")).unwrap();
+    let from = whole.join("checkpoints").join(&checkpoint);
+    let to = cut.join("checkpoints").join(&checkpoint);
+    std::fs::create_dir_all(&to).unwrap();
+    for entry in std::fs::read_dir(&from).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+    }
+    let log = std::fs::read_to_string(whole.join("log.jsonl")).unwrap();
+    let head: Vec<&str> = log.lines().take(step).collect();
+    std::fs::write(cut.join("log.jsonl"), head.join("\n") + "\n").unwrap();
+    train(config, set, cut, true, |_| {}).unwrap()
+}
+
+fn weights(run: &Path) -> Vec<u8> {
+    file(&run.join("model").join("model.safetensors"))
+}
+
 #[test]
 fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -87,21 +114,10 @@ fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
     train(&config, &set, &whole, false, |_| {}).unwrap();
     // The same run cut off after its first checkpoint (step 3), then resumed.
     let cut = scratch("cut");
-    std::fs::create_dir_all(cut.join("checkpoints")).unwrap();
-    let from = whole.join("checkpoints").join("step_000003");
-    let to = cut.join("checkpoints").join("step_000003");
-    std::fs::create_dir_all(&to).unwrap();
-    for entry in std::fs::read_dir(&from).unwrap() {
-        let entry = entry.unwrap();
-        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
-    }
-    let log = std::fs::read_to_string(whole.join("log.jsonl")).unwrap();
-    let head: Vec<&str> = log.lines().take(3).collect();
-    std::fs::write(cut.join("log.jsonl"), head.join("\n") + "\n").unwrap();
-    let resumed = train(&config, &set, &cut, true, |_| {}).unwrap();
+    let resumed = cut_and_resume(&config, &set, &whole, &cut, 3);
     assert_eq!(resumed.log.len(), 6);
-    let weights = |run: &Path| file(&run.join("model").join("model.safetensors"));
     assert!(weights(&whole) == weights(&cut), "resumed weights differ");
+    let log = std::fs::read_to_string(whole.join("log.jsonl")).unwrap();
     let whole_log: Vec<serde_json::Value> =
         log.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
     for (a, b) in whole_log.iter().zip(&resumed.log) {
@@ -129,6 +145,30 @@ fn resuming_from_a_checkpoint_equals_the_uninterrupted_run() {
     train(&reseeded, &set, &other, false, |_| {}).unwrap();
     assert!(weights(&whole) != weights(&other), "seed 1 trained the same weights as seed 0");
     for dir in [whole, cut, other] {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+}
+
+#[test]
+fn two_replicas_repeat_and_resume_bit_for_bit() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let one = config(256, 6, 4);
+    let two = TrainConfig { replicas: 2, ..one.clone() };
+    let set = reach_target_set(1);
+    let [whole, again, cut, single] =
+        ["two-whole", "two-again", "two-cut", "two-single"].map(scratch);
+    let trained = train(&two, &set, &whole, false, |_| {}).unwrap();
+    train(&two, &set, &again, false, |_| {}).unwrap();
+    assert!(weights(&whole) == weights(&again), "two replicas trained different weights twice");
+    cut_and_resume(&two, &set, &whole, &cut, 3);
+    assert!(weights(&whole) == weights(&cut), "two replicas: resumed weights differ");
+    // Each half's BatchNorm sees its own statistics, so the run is not the one-replica run; its
+    // first loss (before any step) is the mean of the halves', close to the whole batch's.
+    let single_run = train(&one, &set, &single, false, |_| {}).unwrap();
+    assert!(weights(&whole) != weights(&single), "two replicas trained one replica's weights");
+    let (a, b) = (trained.log[0].total, single_run.log[0].total);
+    assert!((a - b).abs() < 0.2 * b, "first loss: two replicas {a:.3}, one {b:.3}");
+    for dir in [whole, again, cut, single] {
         std::fs::remove_dir_all(dir).unwrap();
     }
 }
@@ -201,8 +241,9 @@ type Breakage = fn(&mut TrainConfig);
 fn settings_that_cannot_train_are_refused_naming_the_field() {
     let set = reach_target_set(1);
     let run = scratch("refused");
-    let cases: [(Breakage, &str); 4] = [
+    let cases: [(Breakage, &str); 5] = [
         (|c| c.batch = 0, "batch = 0"),
+        (|c| c.replicas = 3, "replicas = 3"),
         (|c| c.steps = 0, "steps = 0"),
         (|c| c.augmentation.colour_drop = 1.5, "augmentation.colour_drop = 1.5"),
         (|c| c.lr = f64::NAN, "lr = NaN"),

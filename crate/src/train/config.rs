@@ -4,6 +4,7 @@
 use super::augment::Augmentation;
 use super::error::TrainError;
 use super::loss::{DENSE_TEMPERATURE_OTHERS, Dense};
+use super::replica::MAX_REPLICAS;
 use crate::policy::PolicyConfig;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -17,6 +18,10 @@ pub struct TrainConfig {
     pub steps: usize,
     /// Examples per step.
     pub batch: usize,
+    /// Threads the batch is split over, each with its own copy of the network (`train::replica`;
+    /// 1 or 2). With 2, each half's BatchNorm uses that half's statistics, as a two-GPU run would.
+    #[serde(default = "one_replica")]
+    pub replicas: usize,
     /// Peak learning rate.
     pub lr: f64,
     /// AdamW weight decay.
@@ -43,6 +48,11 @@ pub struct TrainConfig {
     pub semantic_weights: Option<PathBuf>,
 }
 
+/// One replica, for run folders written before the setting existed.
+fn one_replica() -> usize {
+    1
+}
+
 /// The authors' [`DENSE_TEMPERATURE_OTHERS`], for run folders written before the setting existed.
 fn authors_dense_temperature_others() -> f64 {
     DENSE_TEMPERATURE_OTHERS
@@ -57,6 +67,7 @@ impl TrainConfig {
             policy,
             steps: 20_000,
             batch: 16,
+            replicas: 1,
             lr: 0.003,
             weight_decay: 1e-6,
             warmup: 200,
@@ -97,6 +108,10 @@ impl TrainConfig {
         }
         if self.batch == 0 {
             return bad("batch", "0".into(), "must be at least 1");
+        }
+        if !(1..=MAX_REPLICAS).contains(&self.replicas) {
+            let reason = "must be 1 or 2 (see train::replica)";
+            return bad("replicas", self.replicas.to_string(), reason);
         }
         if self.checkpoint_every == 0 {
             return bad("checkpoint_every", "0".into(), "must be at least 1");

@@ -152,6 +152,13 @@ pub fn train_dense(
     }
     config.validate()?;
     config.policy.validate()?;
+    if config.replicas != 1 {
+        return Err(TrainError::Config {
+            field: "replicas",
+            value: config.replicas.to_string(),
+            reason: "dense control trains on one replica (the batch split is keyframe control's)",
+        });
+    }
     write_settings(config, run, resume)?;
     let backend = Device::flex();
     let device = backend.clone().autodiff();
@@ -289,6 +296,17 @@ mod tests {
         assert_eq!(plain.augmentation.feature_drop, 0.0);
         plain.augmentation.feature_drop = 0.4;
         assert_eq!(draws(&plain), 0.0);
+    }
+
+    #[test]
+    fn two_replicas_are_refused_before_the_run_folder_is_made() {
+        let run = scratch("replicas");
+        let config = TrainConfig { replicas: 2, ..short_run(2) };
+        let refused =
+            train_dense(&config, &set(), &run, false, |_| {}).err().map(|e| e.to_string());
+        let refused = refused.unwrap_or_default();
+        assert!(refused.contains("replicas") && refused.contains("one replica"), "{refused}");
+        assert!(!run.exists());
     }
 
     #[test]

@@ -55,6 +55,9 @@ pub enum TrainError {
     /// The thread that builds the next batch stopped without handing one over (it panicked).
     #[error("the batch-building thread stopped unexpectedly")]
     BatchBuilder,
+    /// The second replica's thread stopped without handing its gradients back (it panicked).
+    #[error("the second replica's thread stopped unexpectedly")]
+    Replica,
 }
 
 pub(crate) fn io(path: &Path, e: impl std::fmt::Display) -> TrainError {

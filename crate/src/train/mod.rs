@@ -12,6 +12,7 @@ pub mod dense_trainer;
 pub mod error;
 pub mod loss;
 pub mod plot;
+mod replica;
 pub mod run_folder;
 mod run_loop;
 pub mod semantic_cache;

@@ -7,22 +7,24 @@
 use super::config::TrainConfig;
 use super::dataset::{Example, TrainingSet};
 use super::error::{TrainError, io};
-use super::loss::{RotationClasses, Targets, loss};
+use super::loss::{Dense, RotationClasses, Targets, loss};
+use super::replica::{self, Replica};
 use super::run_folder::{StepLog, checkpoint_dir, checkpoints, resume_state, save_checkpoint};
 use super::run_loop::{RunLog, prefetch, write_settings};
 use super::semantic_cache::{CachedCloud, SemanticCache};
 use crate::data::PointSampling;
 use crate::model::plan::CloudPlan;
 use crate::model::weights::{load_weights_file, save_weights};
-use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource};
+use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource, SgrV2};
 use crate::policy::semantic_input::all_cameras;
 use crate::policy::{Policy, PolicyConfig};
 use burn::module::Module;
-use burn::optim::{AdamWConfig, GradientsParams};
+use burn::optim::{AdamWConfig, GradientsAccumulator, GradientsParams};
 use burn::prelude::*;
 use burn::store::ModuleRecord;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::ops::Range;
 use std::path::Path;
 use web_time::Instant;
 
@@ -46,7 +48,6 @@ pub(super) fn scalar(t: Tensor<1>) -> f64 {
 /// random state right after drawing them (what a checkpoint at this step saves).
 struct Batch {
     examples: Vec<Example>,
-    xyz: Vec<f32>,
     plans: Vec<CloudPlan>,
     rng: ChaCha8Rng,
 }
@@ -66,19 +67,21 @@ fn draw_batch(
         .collect::<Result<Vec<_>, _>>()?;
     let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
     let plans = NetworkInput::plans(&config.policy.network, examples.len(), &xyz)?;
-    Ok(Batch { examples, xyz, plans, rng: rng.clone() })
+    Ok(Batch { examples, plans, rng: rng.clone() })
 }
 
-/// Stacks a batch into the network's input and the targets (with the semantic trunk's cached maps
-/// for a network with the semantic branch).
+/// Stacks the examples `share` of a batch into the network's input and the targets (with the
+/// semantic trunk's cached maps for a network with the semantic branch).
 fn batch_tensors(
     batch: &Batch,
+    share: Range<usize>,
     policy: &PolicyConfig,
     semantic: Option<&SemanticCache>,
     device: &Device,
 ) -> Result<(NetworkInput, Targets), ModelError> {
-    let examples = &batch.examples;
+    let examples = &batch.examples[share.clone()];
     let b = examples.len();
+    let xyz: Vec<f32> = examples.iter().flat_map(|e| e.xyz.iter().copied()).collect();
     let rgb: Vec<f32> = examples.iter().flat_map(|e| e.rgb.iter().copied()).collect();
     let normal: Vec<f32> = examples.iter().flat_map(|e| e.normal.iter().copied()).collect();
     let proprio: Vec<f32> = examples.iter().flat_map(|e| e.proprio).collect();
@@ -89,13 +92,13 @@ fn batch_tensors(
     let semantic = semantic.map(|cache| cache.batch(&clouds, device)).transpose()?;
     let arrays = BatchArrays {
         batch: b,
-        xyz: &batch.xyz,
+        xyz: &xyz,
         rgb: &rgb,
         normal: Some(&normal),
         proprio: &proprio,
         semantic: semantic.as_ref().map(|(maps, taps)| SemanticSource::Maps(maps.clone(), taps)),
     };
-    let input = NetworkInput::with_plans(&policy.network, &arrays, &batch.plans, device)?;
+    let input = NetworkInput::with_plans(&policy.network, &arrays, &batch.plans[share], device)?;
     let ints = |v: Vec<i32>, shape: Vec<usize>| TensorData::new(v, shape);
     let targets = Targets {
         translation: Tensor::from_data(
@@ -119,6 +122,35 @@ fn batch_tensors(
         ),
     };
     Ok((input, targets))
+}
+
+/// A share's loss terms as numbers, in [`StepLog`]'s order (total first).
+type Terms = [f64; 7];
+
+/// One share's forward, loss and backward: the gradients of its loss times `weight` (its share of
+/// the batch), and its terms times `weight`, so that the shares' sums are the whole batch's.
+fn share_step(
+    model: &SgrV2,
+    (input, targets): (NetworkInput, Targets),
+    weight: f64,
+    classes: RotationClasses,
+    dense: Dense,
+) -> (GradientsParams, Terms) {
+    let out = model.forward(&input);
+    let l = loss(&out, &targets, classes, dense);
+    let terms = [
+        &l.total,
+        &l.translation,
+        &l.rotation,
+        &l.gripper,
+        &l.collision,
+        &l.dense_translation,
+        &l.dense_others,
+    ]
+    .map(|t| scalar(t.clone()) * weight);
+    // NOTE: one replica's loss is not scaled, so its runs are bit for bit those of before replicas.
+    let total = if weight == 1.0 { l.total } else { l.total * weight };
+    (GradientsParams::from_grads(total.backward(), model), terms)
 }
 
 /// Trains on `set` and writes the run to `run`: `train_config.json`, `log.jsonl`, checkpoints, and the
@@ -192,6 +224,14 @@ pub fn train_on(
     let network = &config.policy.network;
     let classes =
         RotationClasses { bins: network.rotation_bins, yaw_period: network.yaw_period_bins() };
+    let shares = replica::shares(config.batch, config.replicas);
+    let weight = |share: &Range<usize>| share.len() as f64 / config.batch as f64;
+    let dense = config.dense_loss();
+    // With one replica, no pool of its own: flex's global one, as before replicas.
+    let pools = match shares.len() {
+        1 => Vec::new(),
+        n => (0..n).map(|_| replica::pool()).collect::<Result<Vec<_>, _>>()?,
+    };
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
         let mut model = model;
@@ -199,29 +239,63 @@ pub fn train_on(
         let batches = prefetch(scope, config.steps - start, move || {
             draw_batch(config, set, sampling, &mut rng)
         });
+        let second = pools.get(1).map(|pool| {
+            Replica::spawn(scope, move |(model, tensors, weight): (SgrV2, _, f64)| {
+                pool.install(|| share_step(&model, tensors, weight, classes, dense))
+            })
+        });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
-            let (input, targets) =
-                batch_tensors(&batch, &config.policy, semantic.as_ref(), &device)?;
-            let out = model.forward(&input);
-            let l = loss(&out, &targets, classes, config.dense_loss());
+            if let (Some(second), Some(share)) = (&second, shares.get(1)) {
+                let tensors = batch_tensors(
+                    &batch,
+                    share.clone(),
+                    &config.policy,
+                    semantic.as_ref(),
+                    &device,
+                )?;
+                // Its own leaves of the same parameters, so that its graph is its own (burn keeps
+                // one lock per graph); the running statistics stay shared.
+                second.start((model.clone().fork(&device), tensors, weight(share)))?;
+            }
+            let tensors = batch_tensors(
+                &batch,
+                shares[0].clone(),
+                &config.policy,
+                semantic.as_ref(),
+                &device,
+            )?;
+            let first = || share_step(&model, tensors, weight(&shares[0]), classes, dense);
+            let (mut grads, mut terms) = match pools.first() {
+                Some(pool) => pool.install(first),
+                None => first(),
+            };
+            if let Some(second) = &second {
+                let (more, more_terms) = second.finish()?;
+                let mut sum = GradientsAccumulator::<SgrV2>::new();
+                sum.accumulate(&model, grads);
+                sum.accumulate(&model, more);
+                grads = sum.grads();
+                terms = std::array::from_fn(|k| terms[k] + more_terms[k]);
+            }
+            let [total, translation, rotation, gripper, collision, dense_translation, dense_others] =
+                terms;
             let lr = config.learning_rate(step);
             let line = StepLog {
                 step,
                 lr,
-                total: scalar(l.total.clone()),
-                translation: scalar(l.translation),
-                rotation: scalar(l.rotation),
-                gripper: scalar(l.gripper),
-                collision: scalar(l.collision),
-                dense_translation: scalar(l.dense_translation),
-                dense_others: scalar(l.dense_others),
+                total,
+                translation,
+                rotation,
+                gripper,
+                collision,
+                dense_translation,
+                dense_others,
                 seconds: started.elapsed().as_secs_f64(),
             };
             if !line.total.is_finite() {
                 return Err(TrainError::Diverged { step, value: line.total });
             }
-            let grads = GradientsParams::from_grads(l.total.backward(), &model);
             model = optim.step(lr, model, grads);
             log_file.write(&line)?;
             on_step(&line);

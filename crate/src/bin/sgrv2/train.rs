@@ -85,6 +85,10 @@ pub struct Args {
     /// Batch size (authors: 16).
     #[arg(long)]
     batch: Option<usize>,
+    /// Keyframe control: threads the batch is split over, 1 or 2, each with its own copy of the
+    /// network and its half's BatchNorm statistics (`train::replica`; the authors: one GPU).
+    #[arg(long)]
+    replicas: Option<usize>,
     /// Peak learning rate (authors: 0.003).
     #[arg(long)]
     lr: Option<f64>,
@@ -243,6 +247,7 @@ fn shipped_base(task: &str, out: PathBuf, resume: bool, backend: BackendArg) -> 
         ablation: Ablation::None,
         steps: None,
         batch: Some(8),
+        replicas: None,
         lr: None,
         warmup: None,
         checkpoint_every: None,
@@ -593,6 +598,7 @@ impl Args {
         let numbers = [
             ("steps", self.steps.map(|v| v.to_string())),
             ("batch", self.batch.map(|v| v.to_string())),
+            ("replicas", self.replicas.map(|v| v.to_string())),
             ("lr", self.lr.map(|v| v.to_string())),
             ("warmup", self.warmup.map(|v| v.to_string())),
             ("checkpoint-every", self.checkpoint_every.map(|v| v.to_string())),
@@ -750,6 +756,7 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     }
     config.steps = args.steps.unwrap_or(config.steps);
     config.batch = args.batch.unwrap_or(config.batch);
+    config.replicas = args.replicas.unwrap_or(config.replicas);
     config.lr = args.lr.unwrap_or(config.lr);
     config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
     config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
@@ -1002,6 +1009,7 @@ mod tests {
         args.whole_demo_in_bounds = true;
         args.yaw_period = Some(90.0);
         args.mirror = Some(0.5);
+        args.replicas = Some(2);
         let argv = args.argv();
         let parsed = parse(&argv);
         assert_eq!(parsed.argv(), argv);
@@ -1016,6 +1024,7 @@ mod tests {
         assert_eq!(parsed.semantic_layer, Some(3));
         let config = train_config(&parsed).expect("a semantic configuration");
         assert_eq!(config.policy.network.semantic_channels, Some(32));
+        assert_eq!(config.replicas, 2);
         let mut geometric = parsed.with_semantic(None);
         let refused = train_config(&geometric).expect_err("--semantic-width without --semantic");
         assert!(refused.to_string().contains("--semantic-width"), "{refused}");
@@ -1028,6 +1037,14 @@ mod tests {
         assert_eq!(encoder, Some(SemanticEncoder::MobileNetV2 { layer: 3 }));
         let weights = config.semantic_weights.expect("the fetched weights by default");
         assert!(weights.ends_with("sgrv2/weights/mobilenet_v2-b0353104.pth"), "{weights:?}");
+    }
+
+    #[test]
+    fn more_than_two_replicas_are_refused_by_name() {
+        let mut args = shipped("reach_target", "runs/x".into(), false, BackendArg::default());
+        args.replicas = Some(3);
+        let refused = train_config(&args).expect_err("3 replicas").to_string();
+        assert!(refused.contains("replicas") && refused.contains('3'), "{refused}");
     }
 
     #[test]

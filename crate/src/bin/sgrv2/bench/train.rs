@@ -24,6 +24,9 @@ pub struct Args {
     /// Points (default: the preset's).
     #[arg(long)]
     points: Option<usize>,
+    /// Threads the batch is split over (`train --replicas`).
+    #[arg(long, default_value_t = 1)]
+    replicas: usize,
 }
 
 /// Runs `sgrv2 bench train`.
@@ -38,6 +41,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let warm_up = 3;
     config.steps = args.steps.max(1) + warm_up;
     config.batch = args.batch;
+    config.replicas = args.replicas;
     config.checkpoint_every = usize::MAX;
     let task = sgrv2::sim::task_by_name("pick_and_lift").context("pick_and_lift: missing")?;
     let episodes = (0..5)
@@ -61,13 +65,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (step, _) = summary(&steps);
     let (prep, _) = summary(&example);
     outln!(
-        "train {} on {} ({} points, batch {}): {:.2} steps/s; a step {step:.0} ms of forward + backward \
+        "train {} on {} ({} points, batch {}, {} replica(s)): {:.2} steps/s; a step {step:.0} ms of forward + backward \
          + AdamW, while a second thread builds the next batch's examples ({:.0} ms: {} x {prep:.1} ms) \
          and index plans (medians of {} steps)",
         args.preset,
         args.backend.name,
         config.policy.sampling.points,
         args.batch,
+        args.replicas,
         1000.0 / step,
         prep * args.batch as f64,
         args.batch,
