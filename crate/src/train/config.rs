@@ -5,7 +5,7 @@ use super::augment::Augmentation;
 use super::error::TrainError;
 use super::loss::{DENSE_TEMPERATURE_OTHERS, Dense};
 use super::replica::MAX_REPLICAS;
-use crate::policy::PolicyConfig;
+use crate::policy::{Control, PolicyConfig};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -111,6 +111,11 @@ impl TrainConfig {
         }
         if !(1..=MAX_REPLICAS).contains(&self.replicas) {
             let reason = "must be 1 or 2 (see train::replica)";
+            return bad("replicas", self.replicas.to_string(), reason);
+        }
+        if self.replicas != 1 && self.policy.control == Control::Dense {
+            let reason =
+                "dense control trains on one replica (the batch split is keyframe control's)";
             return bad("replicas", self.replicas.to_string(), reason);
         }
         if self.checkpoint_every == 0 {

@@ -152,13 +152,6 @@ pub fn train_dense(
     }
     config.validate()?;
     config.policy.validate()?;
-    if config.replicas != 1 {
-        return Err(TrainError::Config {
-            field: "replicas",
-            value: config.replicas.to_string(),
-            reason: "dense control trains on one replica (the batch split is keyframe control's)",
-        });
-    }
     write_settings(config, run, resume)?;
     let backend = Device::flex();
     let device = backend.clone().autodiff();

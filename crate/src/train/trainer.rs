@@ -239,14 +239,17 @@ pub fn train_on(
         let batches = prefetch(scope, config.steps - start, move || {
             draw_batch(config, set, sampling, &mut rng)
         });
-        let second = pools.get(1).map(|pool| {
-            Replica::spawn(scope, move |(model, tensors, weight): (SgrV2, _, f64)| {
-                pool.install(|| share_step(&model, tensors, weight, classes, dense))
-            })
+        // The second replica's thread and its share of every batch.
+        let second = pools.get(1).zip(shares.get(1)).map(|(pool, share)| {
+            let replica =
+                Replica::spawn(scope, move |(model, tensors, weight): (SgrV2, _, f64)| {
+                    pool.install(|| share_step(&model, tensors, weight, classes, dense))
+                });
+            (replica, share.clone())
         });
         for step in start..config.steps {
             let batch = batches.recv().map_err(|_| TrainError::BatchBuilder)??;
-            if let (Some(second), Some(share)) = (&second, shares.get(1)) {
+            if let Some((second, share)) = &second {
                 let tensors = batch_tensors(
                     &batch,
                     share.clone(),
@@ -270,7 +273,7 @@ pub fn train_on(
                 Some(pool) => pool.install(first),
                 None => first(),
             };
-            if let Some(second) = &second {
+            if let Some((second, _)) = &second {
                 let (more, more_terms) = second.finish()?;
                 let mut sum = GradientsAccumulator::<SgrV2>::new();
                 sum.accumulate(&model, grads);

@@ -85,7 +85,7 @@ pub struct Args {
     /// Batch size (authors: 16).
     #[arg(long)]
     batch: Option<usize>,
-    /// Keyframe control: threads the batch is split over, 1 or 2, each with its own copy of the
+    /// Keyframe control (dense refuses 2): threads the batch is split over, 1 or 2, each with its own copy of the
     /// network and its half's BatchNorm statistics (`train::replica`; the authors: one GPU).
     #[arg(long)]
     replicas: Option<usize>,
@@ -754,12 +754,7 @@ pub fn train_config(args: &Args) -> anyhow::Result<TrainConfig> {
     if let (YawLabel::Expert, Some(task)) = (args.yaw_label, &args.task) {
         config.augmentation.label_yaw = crate::options::task(task)?.expert_yaw();
     }
-    config.steps = args.steps.unwrap_or(config.steps);
-    config.batch = args.batch.unwrap_or(config.batch);
-    config.replicas = args.replicas.unwrap_or(config.replicas);
-    config.lr = args.lr.unwrap_or(config.lr);
-    config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
-    config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
+    with_schedule(args, &mut config);
     config.policy.validate()?;
     // Refused here, before the run folder is made, as the library would refuse it.
     config.validate()?;
@@ -832,14 +827,20 @@ fn dense_train_config(
     }
     config.dense = args.ablation != Ablation::NoDense;
     config.seed = args.seed;
-    config.steps = args.steps.unwrap_or(config.steps);
-    config.batch = args.batch.unwrap_or(config.batch);
-    config.lr = args.lr.unwrap_or(config.lr);
-    config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
-    config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
+    with_schedule(args, &mut config);
     config.policy.validate()?;
     config.validate()?;
     Ok(config)
+}
+
+/// The step, batch, replica, learning-rate and checkpoint overrides both controls share.
+fn with_schedule(args: &Args, config: &mut TrainConfig) {
+    config.steps = args.steps.unwrap_or(config.steps);
+    config.batch = args.batch.unwrap_or(config.batch);
+    config.replicas = args.replicas.unwrap_or(config.replicas);
+    config.lr = args.lr.unwrap_or(config.lr);
+    config.warmup = args.warmup.unwrap_or(config.warmup).min(config.steps);
+    config.checkpoint_every = args.checkpoint_every.unwrap_or(config.checkpoint_every);
 }
 
 /// The demonstrations these arguments name; with `detours`, the suite's with a detour before each
