@@ -162,12 +162,15 @@ fn two_replicas_repeat_and_resume_bit_for_bit() {
     assert!(weights(&whole) == weights(&again), "two replicas trained different weights twice");
     cut_and_resume(&two, &set, &whole, &cut, 3);
     assert!(weights(&whole) == weights(&cut), "two replicas: resumed weights differ");
-    // Each half's BatchNorm sees its own statistics, so the run is not the one-replica run; its
-    // first loss (before any step) is the mean of the halves', close to the whole batch's.
+    // The halves' BatchNorm layers share the whole batch's statistics, so the first loss (before
+    // any step) is the whole batch's, but for rounding: each layer's statistics are the whole
+    // batch's to 1e-6, and at initialisation the channels constant over the batch divide that
+    // rounding by sqrt(epsilon) (0.8 % here). Their gradients flow through each half's own
+    // statistics, so the run is not the one-replica run.
     let single_run = train(&one, &set, &single, false, |_| {}).unwrap();
     assert!(weights(&whole) != weights(&single), "two replicas trained one replica's weights");
     let (a, b) = (trained.log[0].total, single_run.log[0].total);
-    assert!((a - b).abs() < 0.2 * b, "first loss: two replicas {a:.3}, one {b:.3}");
+    assert!((a - b).abs() < 0.02 * b, "first loss: two replicas {a:.6}, one {b:.6}");
     for dir in [whole, again, cut, single] {
         std::fs::remove_dir_all(dir).unwrap();
     }

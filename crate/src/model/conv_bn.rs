@@ -8,6 +8,7 @@ use burn::nn::{BatchNorm, BatchNormConfig};
 use burn::prelude::*;
 
 use super::activation::Activation;
+use super::batch_norm::batch_norm;
 use super::plan::gather_points;
 
 /// A 1 x 1 convolution's weight `[out, in, 1(, 1)]` applied as a matrix product.
@@ -45,7 +46,7 @@ impl ConvBn1d {
     /// # Shapes
     /// `x: [B, in, N]` -> `[B, out, N]`.
     pub fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let y = self.bn.forward(pointwise(self.conv.weight.val(), x)); // [B, out, N]
+        let y = batch_norm(&self.bn, pointwise(self.conv.weight.val(), x)); // [B, out, N]
         self.activation.apply(y)
     }
 }
@@ -79,7 +80,7 @@ impl ConvBn2d {
         let flat = x.reshape([b, c, m * k]); // [B, in, M * K]
         let y = pointwise(self.conv.weight.val(), flat); // [B, out, M * K]
         let out = y.dims()[1];
-        let y = self.bn.forward(y.reshape([b, out, m, k])); // [B, out, M, K]
+        let y = batch_norm(&self.bn, y.reshape([b, out, m, k])); // [B, out, M, K]
         self.activation.apply(y)
     }
 }
@@ -107,7 +108,7 @@ impl ConvBn2d {
         let features = pointwise(w_f, support); // [B, out, N]
         let grouped = gather_points(features, neighbours); // [B, out, M * K]
         let dp = pointwise(w_dp, offsets.reshape([b, 3, m * k])); // [B, out, M * K]
-        let y = self.bn.forward((dp + grouped).reshape([b, out, m, k])); // [B, out, M, K]
+        let y = batch_norm(&self.bn, (dp + grouped).reshape([b, out, m, k])); // [B, out, M, K]
         self.activation.apply(y)
     }
 }

@@ -7,6 +7,7 @@
 //! decoding, the model folder) is [`crate::policy`].
 
 pub mod activation;
+pub mod batch_norm;
 pub mod config;
 pub mod conv_bn;
 pub mod decoder;

@@ -2,10 +2,12 @@
 //! forward, loss and backward run on a second thread with its own autodiff copy of the network,
 //! and the two gradients summed before the optimizer step.
 //!
-//! What changes against one replica: each share's BatchNorm normalises with its own batch
-//! statistics (as each GPU of a multi-GPU run does), and burn's `RunningState` averages the two
-//! shares' running-statistics updates. The loss is each share's mean weighted by its share of the
-//! batch, so the summed gradient is that of the whole batch's mean.
+//! What changes against one replica: the shares' BatchNorm layers normalise with the whole batch's
+//! statistics, exchanged at every layer ([`crate::model::batch_norm`]), but each share's gradient
+//! flows through its own statistics only (batch renormalisation's), and burn's `RunningState`
+//! averages the two shares' running-statistics updates, which are the same. The loss is each
+//! share's mean weighted by its share of the batch, so the summed gradient is that of the whole
+//! batch's mean.
 
 use super::error::TrainError;
 use std::ops::Range;
@@ -14,9 +16,10 @@ use std::thread::Scope;
 
 /// The most replicas a run may use.
 ///
-/// NOTE: burn's `RunningState` sums the replicas' running statistics in the order of a hash map
-/// keyed by thread; with two the sum is the same either way, with more its last bits (and so the
-/// run) would vary from one process to the next.
+/// NOTE: two, one a core here: the BatchNorm statistics are exchanged between a pair
+/// ([`crate::model::batch_norm::links`]). burn's `RunningState` averages the replicas'
+/// running-statistics updates in the order of a hash map keyed by thread; the pair's updates are
+/// the same numbers, so the order cannot change the run.
 pub const MAX_REPLICAS: usize = 2;
 
 /// The examples `0..batch` cut into `replicas` consecutive shares, as even as they can be (the

@@ -13,6 +13,7 @@ use super::run_folder::{StepLog, checkpoint_dir, checkpoints, resume_state, save
 use super::run_loop::{RunLog, prefetch, write_settings};
 use super::semantic_cache::{CachedCloud, SemanticCache};
 use crate::data::PointSampling;
+use crate::model::batch_norm::{self, sharing};
 use crate::model::plan::CloudPlan;
 use crate::model::weights::{load_weights_file, save_weights};
 use crate::model::{BatchArrays, ModelError, NetworkInput, SemanticSource, SgrV2};
@@ -232,6 +233,8 @@ pub fn train_on(
         1 => Vec::new(),
         n => (0..n).map(|_| replica::pool()).collect::<Result<Vec<_>, _>>()?,
     };
+    // The replicas' BatchNorm layers normalise with the whole batch's statistics.
+    let (first_link, second_link) = batch_norm::links();
     let started = Instant::now();
     let model = std::thread::scope(|scope| -> Result<_, TrainError> {
         let mut model = model;
@@ -243,7 +246,11 @@ pub fn train_on(
         let second = pools.get(1).zip(shares.get(1)).map(|(pool, share)| {
             let replica =
                 Replica::spawn(scope, move |(model, tensors, weight): (SgrV2, _, f64)| {
-                    pool.install(|| share_step(&model, tensors, weight, classes, dense))
+                    pool.install(|| {
+                        sharing(&second_link, || {
+                            share_step(&model, tensors, weight, classes, dense)
+                        })
+                    })
                 });
             (replica, share.clone())
         });
@@ -270,7 +277,7 @@ pub fn train_on(
             )?;
             let first = || share_step(&model, tensors, weight(&shares[0]), classes, dense);
             let (mut grads, mut terms) = match pools.first() {
-                Some(pool) => pool.install(first),
+                Some(pool) => pool.install(|| sharing(&first_link, first)),
                 None => first(),
             };
             if let Some((second, _)) = &second {
