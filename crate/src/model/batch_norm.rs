@@ -157,8 +157,9 @@ fn shared<const D: usize>(bn: &BatchNorm, x: Tensor<D>, link: &StatsLink) -> Ten
     own.output * scale.reshape(per_channel) + shift.reshape(per_channel)
 }
 
+#[cfg(test)]
 // Native only: training (autodiff, the optimizer) is not in the wasm build.
-#[cfg(all(test, not(target_arch = "wasm32")))]
+#[cfg(not(target_arch = "wasm32"))]
 mod tests {
     use super::*;
     use burn::module::Module;
