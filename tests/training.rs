@@ -1,7 +1,7 @@
 //! Training and evaluation: a short run learns, a resumed run equals an uninterrupted one bit for bit
-//! (keyframe and dense control, and with the batch split over two replicas), a seed repeats its run, a semantic run (keyframe and dense) trains
-//! the projection and leaves the pretrained trunk as loaded,
-//! and closed-loop evaluation separates a trained policy from an untrained one.
+//! (keyframe and dense control, and with the batch split over two replicas), a seed repeats its
+//! run, a semantic run (keyframe and dense) trains the projection and leaves the pretrained trunk
+//! as loaded, and closed-loop evaluation separates a trained policy from an untrained one.
 //!
 //! burn's seeded RNG is global to the process, so the tests here take turns (`SERIAL`).
 

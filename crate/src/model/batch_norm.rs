@@ -17,7 +17,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 
 /// One share's statistics of one layer: elements per channel, their mean and biased variance.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 struct Moments {
     count: usize,
     mean: Vec<f64>,
@@ -64,16 +64,16 @@ impl StatsLink {
     /// Sends this share's statistics and returns the whole batch's, or this share's alone if the
     /// other replica has stopped (the trainer then fails the step when it waits for the other's
     /// gradients, `TrainError::Replica`).
-    fn exchange(&self, mine: Moments) -> Moments {
+    fn exchange(&self, mine: &Moments) -> Moments {
         let theirs = self
             .to_peer
             .send(mine.clone())
             .ok()
             .and_then(|()| self.from_peer.lock().ok().and_then(|inbox| inbox.recv().ok()));
         match (theirs, self.rank) {
-            (None, _) => mine,
+            (None, _) => mine.clone(),
             (Some(theirs), 0) => mine.combine(&theirs),
-            (Some(theirs), _) => theirs.combine(&mine),
+            (Some(theirs), _) => theirs.combine(mine),
         }
     }
 }
@@ -102,10 +102,11 @@ pub fn sharing<R>(link: &Arc<StatsLink>, f: impl FnOnce() -> R) -> R {
 /// # Shapes
 /// `x: [B, C, ...]` -> `[B, C, ...]`.
 pub fn batch_norm<const D: usize>(bn: &BatchNorm, x: Tensor<D>) -> Tensor<D> {
+    // Inference (the page's path) never looks for a link.
     let training = x.device().is_autodiff() && bn.training.is_enabled();
-    match LINK.with(|l| l.borrow().clone()) {
-        Some(link) if training => shared(bn, x, &link),
-        _ => bn.forward(x),
+    match training.then(|| LINK.with(|l| l.borrow().clone())).flatten() {
+        Some(link) => shared(bn, x, &link),
+        None => bn.forward(x),
     }
 }
 
@@ -131,7 +132,7 @@ fn shared<const D: usize>(bn: &BatchNorm, x: Tensor<D>, link: &StatsLink) -> Ten
         bn.epsilon,
     );
     let mine = Moments { count, mean: numbers(own.mean), variance: numbers(own.variance) };
-    let whole = link.exchange(mine.clone());
+    let whole = link.exchange(&mine);
     let std = |v: f64| (v + bn.epsilon).sqrt();
     let tensor = |values: Vec<f64>| {
         let values: Vec<f32> = values.into_iter().map(|v| v as f32).collect();

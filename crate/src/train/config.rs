@@ -19,7 +19,8 @@ pub struct TrainConfig {
     /// Examples per step.
     pub batch: usize,
     /// Threads the batch is split over, each with its own copy of the network (`train::replica`;
-    /// 1 or 2). With 2, each half's BatchNorm uses that half's statistics, as a two-GPU run would.
+    /// 1 or 2). With 2, the halves' BatchNorm layers share the whole batch's statistics
+    /// (`model::batch_norm`).
     #[serde(default = "one_replica")]
     pub replicas: usize,
     /// Peak learning rate.

@@ -85,8 +85,9 @@ pub struct Args {
     /// Batch size (authors: 16).
     #[arg(long)]
     batch: Option<usize>,
-    /// Keyframe control (dense refuses 2): threads the batch is split over, 1 or 2, each with its own copy of the
-    /// network and its half's BatchNorm statistics (`train::replica`; the authors: one GPU).
+    /// Keyframe control (dense refuses 2): threads the batch is split over, 1 or 2, each with its
+    /// own copy of the network, sharing the whole batch's BatchNorm statistics (`train::replica`;
+    /// the authors: one GPU).
     #[arg(long)]
     replicas: Option<usize>,
     /// Peak learning rate (authors: 0.003).
