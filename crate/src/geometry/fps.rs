@@ -3,21 +3,17 @@
 //! the chosen set (starting at 1e10); pick the arg-max each step, the lowest index on exact ties.
 //!
 //! [`farthest_point_sample`] gives exactly the indices of [`farthest_point_sample_brute_force`] (the
-//! `O(N x M)` loop of the kernel) but skips most of the work: the points sit in a k-d tree whose every
-//! node keeps the largest minimum distance below it; a subtree whose bounding box is farther from the
-//! newly chosen point than that largest distance cannot change, so it is not visited, and the root
-//! holds the next arg-max. The distances that are computed are the kernel's float32 expressions, so
+//! `O(N x M)` loop of the kernel) but skips most of the work: the points sit in a tree
+//! ([`super::fps_tree`]) whose every node keeps the largest minimum distance below it; a subtree
+//! whose bounding box is farther from the newly chosen point than that largest distance cannot
+//! change, so it is not visited, and the root holds the next arg-max. The distances that are computed are the kernel's float32 expressions, so
 //! every comparison decides as the kernel's does.
 
+use super::fps_tree::{LEAF_SIZE, Node, lowest_index, tree};
 use super::{Point, squared_distance};
 
 /// The kernel's initial "distance to the chosen set".
 const INITIAL_DISTANCE: f32 = 1e10;
-
-/// Points per k-d leaf. FPS 42,770 -> 4800 points of a real RLBench frame, median of 20-30 runs on
-/// this project's 2-core machine: leaf 16 -> 13.9 ms, 32 -> 11.7 ms, 64 -> 10.4 ms, 128 -> 10.2 ms,
-/// 256 -> 11.0 ms; 64 also suits the network's smaller clouds (4096 -> 1024 points).
-const LEAF_SIZE: usize = 64;
 
 /// Factor on the box distance in the skipping test. Skipping is exact without it: the box corners are
 /// coordinates of the node's own points and float32 rounding is monotone, so for every point q in the
@@ -73,34 +69,16 @@ pub fn farthest_point_sample_brute_force(points: &[Point], count: usize) -> Vec<
     chosen
 }
 
-/// A node of the k-d tree over the points: a contiguous range of the reordered arrays, its bounding
-/// box, and the largest minimum distance inside it with the lowest original index holding it.
-struct Node {
-    start: usize,
-    end: usize,
-    lower: [f32; 3],
-    upper: [f32; 3],
-    max_temp: f32,
-    /// Original index of the lowest-index point holding `max_temp`.
-    arg_index: u32,
-    /// Its position in the reordered arrays.
-    arg_position: usize,
-    /// Child node indices; `None` for a leaf.
-    children: Option<(usize, usize)>,
+/// Whether no point of `node` can come closer to `p` than its current minimum distance: the
+/// squared distance from `p` to the box (see [`SKIP_MARGIN`]) is at least `max_temp`.
+#[inline]
+fn unaffected_by(node: &Node, p: &Point) -> bool {
+    let gap = |a: usize| (node.lower[a] - p[a]).max(p[a] - node.upper[a]).max(0.0);
+    let (gx, gy, gz) = (gap(0), gap(1), gap(2));
+    (gx * gx + gy * gy + gz * gz) * SKIP_MARGIN >= node.max_temp
 }
 
-impl Node {
-    /// Whether no point of the node can come closer to `p` than its current minimum distance: the
-    /// squared distance from `p` to the box (see [`SKIP_MARGIN`]) is at least `max_temp`.
-    #[inline]
-    fn unaffected_by(&self, p: &Point) -> bool {
-        let gap = |a: usize| (self.lower[a] - p[a]).max(p[a] - self.upper[a]).max(0.0);
-        let (gx, gy, gz) = (gap(0), gap(1), gap(2));
-        (gx * gx + gy * gy + gz * gz) * SKIP_MARGIN >= self.max_temp
-    }
-}
-
-/// The points reordered by the k-d tree (structure of arrays), with their minimum distances.
+/// The points reordered by the tree (structure of arrays), with their minimum distances.
 struct TreeSampler {
     xs: Vec<f32>,
     ys: Vec<f32>,
@@ -112,16 +90,14 @@ struct TreeSampler {
 
 impl TreeSampler {
     fn new(points: &[Point]) -> Self {
-        let mut order: Vec<u32> = (0..points.len() as u32).collect();
-        let mut nodes = Vec::with_capacity(2 * points.len() / LEAF_SIZE + 2);
-        build(points, &mut order, 0, &mut nodes);
-        let coordinate = |a: usize| order.iter().map(|&i| points[i as usize][a]).collect();
+        let (laid, nodes) = tree(points, INITIAL_DISTANCE);
+        let coordinate = |a: usize| laid.iter().map(|(p, _)| p[a]).collect();
         Self {
             xs: coordinate(0),
             ys: coordinate(1),
             zs: coordinate(2),
             temp: vec![INITIAL_DISTANCE; points.len()],
-            original: order,
+            original: laid.iter().map(|&(_, i)| i).collect(),
             nodes,
         }
     }
@@ -144,7 +120,7 @@ impl TreeSampler {
     /// Lowers the minimum distances under node `n` by the distance to `centre`, skipping subtrees
     /// that cannot change, and refreshes the maxima on the way back up.
     fn visit(&mut self, n: usize, centre: &Point) {
-        if self.nodes[n].unaffected_by(centre) {
+        if unaffected_by(&self.nodes[n], centre) {
             return;
         }
         match self.nodes[n].children {
@@ -194,60 +170,13 @@ impl TreeSampler {
             lanes[0] = if t > lanes[0] { t } else { lanes[0] };
         }
         let max_temp = lanes.iter().fold(f32::NEG_INFINITY, |m, &t| if t > m { t } else { m });
-        // Inside a leaf the points are in original index order: the first maximum is the lowest index.
-        let first = temp.iter().position(|&t| t == max_temp).unwrap_or(0);
+        let original = &self.original[start..end];
+        let first = lowest_index(temp.len(), |k| original[k], |k| temp[k] == max_temp);
         let node = &mut self.nodes[n];
         node.max_temp = max_temp;
         node.arg_position = start + first;
         node.arg_index = self.original[start + first];
     }
-}
-
-/// Builds the subtree over `order` (the points at `offset..offset + order.len()` of the reordered
-/// arrays) by splitting at the median of the widest axis until at most [`LEAF_SIZE`] points remain;
-/// returns the subtree's node index.
-fn build(points: &[Point], order: &mut [u32], offset: usize, nodes: &mut Vec<Node>) -> usize {
-    let mut lower = [f32::INFINITY; 3];
-    let mut upper = [f32::NEG_INFINITY; 3];
-    for &i in order.iter() {
-        for a in 0..3 {
-            lower[a] = lower[a].min(points[i as usize][a]);
-            upper[a] = upper[a].max(points[i as usize][a]);
-        }
-    }
-    let index = nodes.len();
-    nodes.push(Node {
-        start: offset,
-        end: offset + order.len(),
-        lower,
-        upper,
-        max_temp: INITIAL_DISTANCE,
-        arg_index: 0,
-        arg_position: offset,
-        children: None,
-    });
-    if order.len() <= LEAF_SIZE {
-        order.sort_unstable();
-        nodes[index].arg_index = order[0];
-        return index;
-    }
-    let axis = (0..3)
-        .max_by(|&a, &b| (upper[a] - lower[a]).total_cmp(&(upper[b] - lower[b])))
-        .unwrap_or(0);
-    let mid = order.len() / 2;
-    order.select_nth_unstable_by(mid, |&i, &j| {
-        points[i as usize][axis].total_cmp(&points[j as usize][axis])
-    });
-    let (left_order, right_order) = order.split_at_mut(mid);
-    let left = build(points, left_order, offset, nodes);
-    let right = build(points, right_order, offset + mid, nodes);
-    let (l, r) = (&nodes[left], &nodes[right]);
-    let best = if r.arg_index < l.arg_index { r } else { l };
-    let (arg_index, arg_position) = (best.arg_index, best.arg_position);
-    nodes[index].children = Some((left, right));
-    nodes[index].arg_index = arg_index;
-    nodes[index].arg_position = arg_position;
-    index
 }
 
 #[cfg(test)]
@@ -294,6 +223,20 @@ mod tests {
         let mut pts: Vec<Point> = base.iter().cycle().take(900).copied().collect();
         pts.extend((0..400).map(|i| [(i % 20) as f32 * 0.25, (i / 20) as f32 * 0.25, 0.5]));
         for m in [50, 700, 1300, 1500] {
+            assert_eq!(farthest_point_sample(&pts, m), farthest_point_sample_brute_force(&pts, m));
+        }
+    }
+
+    #[test]
+    fn fast_equals_brute_force_on_a_dense_patch_and_far_apart_groups() {
+        // A sparse table, a patch a hundred times denser (cells the grid must split further), and
+        // a group a million units away (skipped on the first step: its lowest index must hold).
+        let mut pts = random_cloud(3000, 8);
+        pts.extend(
+            random_cloud(2000, 9).iter().map(|p| [0.5 + p[0] * 0.01, 0.5 + p[1] * 0.01, 0.1]),
+        );
+        pts.extend(random_cloud(300, 10).iter().map(|p| [1e6 + p[0], p[1], p[2]]));
+        for m in [2, 300, 2500] {
             assert_eq!(farthest_point_sample(&pts, m), farthest_point_sample_brute_force(&pts, m));
         }
     }

@@ -6,6 +6,7 @@ pub mod ball_query;
 pub mod bounds;
 pub mod camera;
 pub mod fps;
+mod fps_tree;
 pub mod normals;
 pub mod pose;
 pub mod rotation_bins;

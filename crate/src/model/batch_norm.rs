@@ -1,5 +1,6 @@
-//! BatchNorm as the network applies it: burn's layer, or, while a training step's batch is split
-//! between two replicas, the whole batch's statistics shared between them.
+//! BatchNorm as the network applies it: in training, the batch's statistics (composed of tensor
+//! operations, see [`train`]'s note), or, while a training step's batch is split between two
+//! replicas, the whole batch's statistics shared between them; in inference, burn's layer.
 //!
 //! A replica's thread sets its [`StatsLink`] with [`sharing`]. Each layer in training then sends
 //! its share's per-channel mean and variance to the other replica and receives the other's, and
@@ -7,11 +8,10 @@
 //! rounding of the sums) and both replicas update the running statistics with the same values.
 //! The gradient flows through the share's own statistics only, with the combined ones held
 //! constant: batch renormalisation's (Ioffe 2017) correction `r = sigma_share / sigma`,
-//! `d = (mu_share - mu) / sigma`. Without a link every layer is burn's `BatchNorm::forward`.
+//! `d = (mu_share - mu) / sigma`.
 
 use burn::nn::BatchNorm;
 use burn::prelude::*;
-use burn::tensor::module::batch_norm_train;
 use std::cell::RefCell;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
@@ -96,18 +96,21 @@ pub fn sharing<R>(link: &Arc<StatsLink>, f: impl FnOnce() -> R) -> R {
     f()
 }
 
-/// `bn` applied to `x`, with the whole batch's statistics when this thread is [`sharing`] and the
-/// layer trains; `bn.forward(x)` otherwise.
+/// `bn` applied to `x`: in training over the batch's statistics, or the whole batch's when this
+/// thread is [`sharing`]; `bn.forward(x)` (the running statistics) otherwise.
 ///
 /// # Shapes
 /// `x: [B, C, ...]` -> `[B, C, ...]`.
 pub fn batch_norm<const D: usize>(bn: &BatchNorm, x: Tensor<D>) -> Tensor<D> {
     // Inference (the page's path) never looks for a link.
     let training = x.device().is_autodiff() && bn.training.is_enabled();
-    match training.then(|| LINK.with(|l| l.borrow().clone())).flatten() {
-        Some(link) => shared(bn, x, &link),
-        None => bn.forward(x),
+    let dims = x.dims();
+    if !training || x.shape().num_elements() == 0 {
+        return bn.forward(x);
     }
+    let link = LINK.with(|l| l.borrow().clone());
+    let points = x.shape().num_elements() / (dims[0] * dims[1]);
+    train(bn, x.reshape([dims[0], dims[1], points]), link.as_deref()).reshape(dims)
 }
 
 /// A [C] tensor as numbers.
@@ -115,47 +118,58 @@ fn numbers(t: Tensor<1>) -> Vec<f64> {
     t.into_data().iter::<f32>().map(f64::from).collect()
 }
 
-/// `bn`'s training forward of this share with the whole batch's statistics: the share
-/// normalised by its own, then `r` and `d` (constants) move it to the whole batch's; the running
-/// statistics take the whole batch's as burn's layer takes its batch's.
+/// `bn`'s training forward: `x` normalised by the batch's per-channel mean and biased variance,
+/// which the running statistics then take in as burn's layer does. With a `link`, the statistics
+/// are the whole batch's: the share is normalised by its own, then `r` and `d` (constants) move
+/// it to the whole batch's.
 ///
 /// # Shapes
-/// `x: [B, C, ...]` -> `[B, C, ...]`.
-fn shared<const D: usize>(bn: &BatchNorm, x: Tensor<D>, link: &StatsLink) -> Tensor<D> {
+/// `x: [B, C, L]` -> `[B, C, L]`.
+// NOTE: composed of tensor operations rather than burn's fused `batch_norm_train`: its default
+// (flex has no kernel of its own) swaps the batch and channel axes to reduce, a copy of the
+// activation twice in the forward and twice in the backward. These sums over the point axis, then
+// the batch's, copy nothing. Forward and backward of [8, 32, 8192] (a set abstraction's grouped
+// features): 49 -> 23 ms on this machine. The values agree with the fused op's to rounding.
+fn train(bn: &BatchNorm, x: Tensor<3>, link: Option<&StatsLink>) -> Tensor<3> {
     let device = x.device();
-    let channels = x.dims()[1];
-    let count = x.shape().num_elements() / channels;
-    let own = batch_norm_train(
-        x,
-        Tensor::ones([channels], &device),
-        Tensor::zeros([channels], &device),
-        bn.epsilon,
-    );
-    let mine = Moments { count, mean: numbers(own.mean), variance: numbers(own.variance) };
-    let whole = link.exchange(&mine);
-    let std = |v: f64| (v + bn.epsilon).sqrt();
-    let tensor = |values: Vec<f64>| {
-        let values: Vec<f32> = values.into_iter().map(|v| v as f32).collect();
-        Tensor::<1>::from_data(TensorData::new(values, [channels]), &device)
+    let [b, channels, l] = x.dims();
+    let count = b * l;
+    let per_channel = |t: Tensor<3>| t.sum_dim(2).sum_dim(0).div_scalar(count as f64); // [1, C, 1]
+    let mean = per_channel(x.clone());
+    let centred = x - mean.clone();
+    let variance = per_channel(centred.clone().powi_scalar(2));
+    let inv_std = variance.clone().add_scalar(bn.epsilon).sqrt().recip();
+    let gamma = bn.gamma.val().reshape([1, channels, 1]);
+    let beta = bn.beta.val().reshape([1, channels, 1]);
+    let flat = |t: Tensor<3>| t.detach().reshape([channels]);
+    let (scale, shift, whole_mean, whole_variance) = match link {
+        None => (gamma * inv_std, beta, flat(mean), flat(variance)),
+        Some(link) => {
+            let mine =
+                Moments { count, mean: numbers(flat(mean)), variance: numbers(flat(variance)) };
+            let whole = link.exchange(&mine);
+            let std = |v: f64| (v + bn.epsilon).sqrt();
+            let tensor = |values: Vec<f64>| {
+                let values: Vec<f32> = values.into_iter().map(|v| v as f32).collect();
+                Tensor::<1>::from_data(TensorData::new(values, [channels]), &device)
+            };
+            let r = (0..channels).map(|c| std(mine.variance[c]) / std(whole.variance[c])).collect();
+            let d = (0..channels)
+                .map(|c| (mine.mean[c] - whole.mean[c]) / std(whole.variance[c]))
+                .collect();
+            let (r, d) = (tensor(r).reshape([1, channels, 1]), tensor(d).reshape([1, channels, 1]));
+            let scale = gamma.clone() * inv_std * r;
+            (scale, gamma * d + beta, tensor(whole.mean), tensor(whole.variance))
+        }
     };
-    let r = (0..channels).map(|c| std(mine.variance[c]) / std(whole.variance[c])).collect();
-    let d =
-        (0..channels).map(|c| (mine.mean[c] - whole.mean[c]) / std(whole.variance[c])).collect();
-    let gamma = bn.gamma.val();
-    let scale = gamma.clone() * tensor(r);
-    let shift = gamma * tensor(d) + bn.beta.val();
-    let mut per_channel = [1; D];
-    per_channel[1] = channels;
     let momentum = bn.momentum;
-    let running = |state: &burn::module::RunningState<Tensor<1>>, value: Vec<f64>| {
+    let running = |state: &burn::module::RunningState<Tensor<1>>, value: Tensor<1>| {
         let old = state.value_sync().to_device(&device);
-        state.update(
-            old.mul_scalar(1.0 - momentum).add(tensor(value).mul_scalar(momentum)).detach(),
-        );
+        state.update(old.mul_scalar(1.0 - momentum).add(value.mul_scalar(momentum)).detach());
     };
-    running(&bn.running_mean, whole.mean);
-    running(&bn.running_var, whole.variance);
-    own.output * scale.reshape(per_channel) + shift.reshape(per_channel)
+    running(&bn.running_mean, whole_mean);
+    running(&bn.running_var, whole_variance);
+    centred * scale + shift
 }
 
 #[cfg(test)]
@@ -303,10 +317,33 @@ mod tests {
     }
 
     #[test]
-    fn without_a_link_it_is_burns_layer() {
+    fn without_a_link_it_trains_as_burns_layer() {
         let device = Device::flex().autodiff();
-        let bn = BatchNormConfig::new(3).init(&device);
-        let ours = values(batch_norm(&bn, batch(&device)));
-        assert_eq!(ours, values(bn.clone().fork(&device).forward(batch(&device))));
+        let (ours, burns) = (layer(&device), layer(&device));
+        let x = batch(&device).require_grad();
+        let (y, grads) = {
+            let y = batch_norm(&ours, x.clone());
+            let grads = (y.clone() * y.clone()).sum().backward();
+            (y, grads)
+        };
+        let x_grad = values(x.grad(&grads).unwrap());
+        let gamma_grad = values(ours.gamma.grad(&grads).unwrap());
+        let x2 = batch(&device).require_grad();
+        let y2 = burns.forward(x2.clone());
+        let grads2 = (y2.clone() * y2.clone()).sum().backward();
+        assert!(close(&values(y), &values(y2), 1e-5));
+        assert!(close(&x_grad, &values(x2.grad(&grads2).unwrap()), 1e-4));
+        assert!(close(&gamma_grad, &values(burns.gamma.grad(&grads2).unwrap()), 1e-4));
+        let running = |bn: &BatchNorm| {
+            [values(bn.running_mean.value()), values(bn.running_var.value())].concat()
+        };
+        assert!(close(&running(&ours), &running(&burns), 1e-5));
+        // Inference is burn's layer, exactly.
+        let (ours, burns) = (ours.valid(), burns.valid());
+        let inference = Device::flex();
+        assert_eq!(
+            values(batch_norm(&ours, batch(&inference))),
+            values(burns.forward(batch(&inference)))
+        );
     }
 }

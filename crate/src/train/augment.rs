@@ -178,10 +178,20 @@ impl Perturbation {
     }
 
     /// Moves a point.
-    #[inline]
     pub fn apply(&self, p: [f64; 3]) -> [f64; 3] {
-        let p = if self.mirror { mirrored(p) } else { p };
+        self.point_motion()(p)
+    }
+
+    /// [`Perturbation::apply`] for many points: the yaw's sine and cosine are computed once.
+    pub fn point_motion(&self) -> impl Fn([f64; 3]) -> [f64; 3] + '_ {
         let (s, c) = self.yaw.sin_cos();
+        move |p| self.turned(p, s, c)
+    }
+
+    /// Moves a point, the yaw given as its sine and cosine.
+    #[inline]
+    fn turned(&self, p: [f64; 3], s: f64, c: f64) -> [f64; 3] {
+        let p = if self.mirror { mirrored(p) } else { p };
         let d = [p[0] - self.pivot[0], p[1] - self.pivot[1], p[2] - self.pivot[2]];
         [
             c * d[0] - s * d[1] + self.pivot[0] + self.translation[0],

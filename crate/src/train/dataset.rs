@@ -112,7 +112,7 @@ impl TrainingSet {
         let seeded = PointSampling { seed: Some(rng.random()), ..*sampling };
         let drop_colour =
             augmentation.colour_drop > 0.0 && rng.random_bool(augmentation.colour_drop);
-        let move_point = |p: [f64; 3]| perturbation.apply(p);
+        let move_point = perturbation.point_motion();
         let perturb = Perturb { move_point: Some(&move_point), drop_colour };
         let points = preprocess(PointSource::Observation(obs), &self.bounds, &seeded, perturb)?;
         Ok(Example {
