@@ -129,7 +129,8 @@ fn numbers(t: Tensor<1>) -> Vec<f64> {
 // (flex has no kernel of its own) swaps the batch and channel axes to reduce, a copy of the
 // activation twice in the forward and twice in the backward. These sums over the point axis, then
 // the batch's, copy nothing. Forward and backward of [8, 32, 8192] (a set abstraction's grouped
-// features): 49 -> 23 ms on this machine. The values agree with the fused op's to rounding.
+// features), 3 repeats of 30 interleaved runs on this machine: 41-60 ms fused, 21-32 composed. The
+// values agree with the fused op's to rounding.
 fn train(bn: &BatchNorm, x: Tensor<3>, link: Option<&StatsLink>) -> Tensor<3> {
     let device = x.device();
     let [b, channels, l] = x.dims();
