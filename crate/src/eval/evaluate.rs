@@ -25,13 +25,16 @@ pub struct EvalSettings {
     /// The palette of the closed-loop scenes' distractors (the held-out demonstrations keep the
     /// training colours).
     pub palette: Palette,
-    /// Held-out demonstrations for the offline errors (seeds from [`HELDOUT_SEED_OFFSET`]).
+    /// Held-out demonstrations for the offline errors.
     pub heldout: u64,
+    /// Seed of the first of them: [`HELDOUT_SEED_OFFSET`], or a training's `--demo-seed` to measure
+    /// how well the policy fits its own demonstrations.
+    pub heldout_seed: u64,
 }
 
 impl EvalSettings {
     /// `episodes` closed-loop episodes of `task` from [`EVAL_SEED_OFFSET`] in the training colours,
-    /// 5 held-out demonstrations.
+    /// 5 held-out demonstrations from [`HELDOUT_SEED_OFFSET`].
     pub fn new(task: &str, episodes: u64) -> Self {
         Self {
             task: task.into(),
@@ -39,6 +42,7 @@ impl EvalSettings {
             seed: EVAL_SEED_OFFSET,
             palette: Palette::Training,
             heldout: 5,
+            heldout_seed: HELDOUT_SEED_OFFSET,
         }
     }
 }
@@ -169,8 +173,37 @@ pub(crate) fn evaluation_inputs(
         return Err(EvalError::Empty("no policy to evaluate"));
     }
     let heldout: Vec<_> = (0..settings.heldout)
-        .map(|k| demonstrate(task, HELDOUT_SEED_OFFSET + k).map(|d| d.episode))
+        .map(|k| demonstrate(task, settings.heldout_seed + k).map(|d| d.episode))
         .collect::<Result<_, _>>()?;
     let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
     Ok((task, heldout, seeds))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_offline_demonstrations_start_at_the_heldout_seed() {
+        let settings = EvalSettings { heldout: 2, ..EvalSettings::new("reach_target", 3) };
+        let demo = |seed| demonstrate(task_by_name("reach_target").unwrap(), seed).unwrap();
+        let (_, heldout, seeds) = evaluation_inputs(&settings, 1).unwrap();
+        assert_eq!(seeds, [EVAL_SEED_OFFSET, EVAL_SEED_OFFSET + 1, EVAL_SEED_OFFSET + 2]);
+        assert_eq!(heldout.len(), 2);
+        assert_eq!(heldout[1].frames.len(), demo(HELDOUT_SEED_OFFSET + 1).episode.frames.len());
+        let training = EvalSettings { heldout_seed: 0, ..settings };
+        let (_, own, _) = evaluation_inputs(&training, 1).unwrap();
+        for (k, episode) in own.iter().enumerate() {
+            let expected = demo(k as u64).episode;
+            assert_eq!(episode.frames.len(), expected.frames.len());
+            assert_eq!(
+                episode.frames.last().map(|f| f.gripper_pose.position),
+                expected.frames.last().map(|f| f.gripper_pose.position)
+            );
+        }
+        assert_ne!(
+            own[0].frames.last().map(|f| f.gripper_pose.position),
+            heldout[0].frames.last().map(|f| f.gripper_pose.position)
+        );
+    }
 }

@@ -8,8 +8,8 @@ use crate::progress;
 use anyhow::Context;
 use indicatif::ProgressBar;
 use sgrv2::eval::{
-    DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, TraceStep, evaluate,
-    evaluate_dense,
+    DenseEvalReport, EVAL_SEED_OFFSET, EvalProgress, EvalReport, EvalSettings, HELDOUT_SEED_OFFSET,
+    TraceStep, evaluate, evaluate_dense,
 };
 use sgrv2::policy::{Control, PolicyConfig, PolicySource};
 use sgrv2::sim::Palette;
@@ -41,6 +41,10 @@ pub struct Args {
     /// Held-out demonstrations for the offline errors.
     #[arg(long, default_value_t = 5)]
     heldout: u64,
+    /// Seed of the first held-out demonstration; the training's `--demo-seed` (0 by default)
+    /// measures the offline errors on the demonstrations it learned from instead.
+    #[arg(long, default_value_t = HELDOUT_SEED_OFFSET)]
+    heldout_seed: u64,
     /// The closed-loop scenes' distractor colours: `training` (those of every demonstration) or
     /// `unseen` (held-out twins no demonstration shows; the same layouts).
     #[arg(long, default_value = "training", value_parser = parse_palette)]
@@ -318,6 +322,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         seed: args.seed,
         palette: args.colours,
         heldout: args.heldout,
+        heldout_seed: args.heldout_seed,
     };
     if let Some(dirs) = dense_folders(&models)? {
         return run_dense(&dirs, &settings, args);
