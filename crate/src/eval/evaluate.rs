@@ -186,24 +186,16 @@ mod tests {
     #[test]
     fn the_offline_demonstrations_start_at_the_heldout_seed() {
         let settings = EvalSettings { heldout: 2, ..EvalSettings::new("reach_target", 3) };
-        let demo = |seed| demonstrate(task_by_name("reach_target").unwrap(), seed).unwrap();
+        let demos = |from: u64| -> Vec<Episode> {
+            let task = task_by_name("reach_target").unwrap();
+            (from..from + 2).map(|seed| demonstrate(task, seed).unwrap().episode).collect()
+        };
         let (_, heldout, seeds) = evaluation_inputs(&settings, 1).unwrap();
         assert_eq!(seeds, [EVAL_SEED_OFFSET, EVAL_SEED_OFFSET + 1, EVAL_SEED_OFFSET + 2]);
-        assert_eq!(heldout.len(), 2);
-        assert_eq!(heldout[1].frames.len(), demo(HELDOUT_SEED_OFFSET + 1).episode.frames.len());
+        assert_eq!(heldout, demos(HELDOUT_SEED_OFFSET));
         let training = EvalSettings { heldout_seed: 0, ..settings };
         let (_, own, _) = evaluation_inputs(&training, 1).unwrap();
-        for (k, episode) in own.iter().enumerate() {
-            let expected = demo(k as u64).episode;
-            assert_eq!(episode.frames.len(), expected.frames.len());
-            assert_eq!(
-                episode.frames.last().map(|f| f.gripper_pose.position),
-                expected.frames.last().map(|f| f.gripper_pose.position)
-            );
-        }
-        assert_ne!(
-            own[0].frames.last().map(|f| f.gripper_pose.position),
-            heldout[0].frames.last().map(|f| f.gripper_pose.position)
-        );
+        assert_eq!(own, demos(0));
+        assert_ne!(own, heldout);
     }
 }
