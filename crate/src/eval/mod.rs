@@ -1,5 +1,5 @@
 //! Evaluation: closed-loop success in the task suite on fresh seeds (the one closed loop every driver
-//! steps, and dense control's), offline errors against held-out demonstrations, and the reports (a table for the terminal,
+//! steps, and dense control's), offline errors against held-out demonstrations and a run's fit to its own, and the reports (a table for the terminal,
 //! JSON for the page and the model cards).
 
 pub mod closed_loop;
@@ -9,6 +9,8 @@ pub mod dense_offline;
 pub mod evaluate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod evaluate_dense;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod fit;
 pub mod offline;
 pub mod trace;
 
@@ -21,6 +23,8 @@ pub use dense_offline::{DenseOfflineReport, dense_offline, dense_offline_async};
 pub use evaluate::{EvalError, EvalProgress, EvalReport, EvalSettings, PolicyReport, evaluate};
 #[cfg(not(target_arch = "wasm32"))]
 pub use evaluate_dense::{DenseEvalReport, DensePolicyReport, evaluate_dense};
+#[cfg(not(target_arch = "wasm32"))]
+pub use fit::{FIT_LIMIT_M, TrainingFit, training_fit};
 pub use offline::{KeyframeError, KeyframeMetrics, OfflineReport, offline, offline_async};
 pub use trace::{TraceStep, TracedAction, TracedObject};
 

@@ -24,6 +24,7 @@ mod progress;
 mod semantic_layers;
 mod ship;
 mod ship_dense;
+mod ship_tries;
 mod site;
 mod stdout;
 mod study;

@@ -1,20 +1,22 @@
 //! `sgrv2 ship --task T`: trains a suite task's model with the shipped settings (or finishes the run
-//! already in `runs/T`), evaluates it — closed loop on 50 fresh seeds, the paper's mean over the last 5
+//! already in `runs/T`) until a training seed fits its training demonstrations (`ship_tries`),
+//! evaluates it — closed loop on 50 fresh seeds, the paper's mean over the last 5
 //! checkpoints, offline errors on held-out demonstrations — and writes `models/T/`: `config.json`,
 //! `model.safetensors`, `loss_curve.svg`, `eval.json` and the card `README.md`.
 
 use crate::eval::evaluate_with_progress;
 use crate::options::BackendArg;
+use crate::ship_tries::{Try, closest, run_folder, train_until_fit};
 use crate::train;
 use crate::train::ControlArg;
 use anyhow::Context;
-use sgrv2::eval::{DenseEvalReport, EVAL_SEED_OFFSET, EvalReport, EvalSettings};
+use sgrv2::eval::{DenseEvalReport, EVAL_SEED_OFFSET, EvalReport, EvalSettings, FIT_LIMIT_M};
 use sgrv2::model::semantic::SemanticEncoder;
 use sgrv2::policy::{Policy, PolicySource};
 use sgrv2::sim::task_by_name;
 use sgrv2::train::loss::DENSE_TEMPERATURE_OTHERS;
 use sgrv2::train::{StepLog, TrainConfig};
-use sgrv2::train::{last_checkpoints, read_log, wall_seconds};
+use sgrv2::train::{last_checkpoints, read_log};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -40,6 +42,10 @@ pub struct Args {
     /// Held-out demonstrations for the offline errors (seeds from 200,000).
     #[arg(long, default_value_t = 5)]
     pub(super) heldout: u64,
+    /// Training seeds to try (0, 1, ...) until one fits its training demonstrations (keyframe
+    /// models; each retry is the run `<runs>/<task>_seed<seed>`).
+    #[arg(long, default_value_t = 3)]
+    pub(super) tries: u64,
     /// With the semantic branch of this frozen 2-D encoder (`mobilenet_v2`): the run is
     /// `<runs>/<task>_<encoder>` and the model `<models>/<task>_<encoder>` (`<task>_dense_<encoder>`
     /// with `--control dense`), beside the geometric one.
@@ -60,6 +66,10 @@ struct ShippedEval {
     model: EvalReport,
     /// The paper's protocol: the last 5 checkpoints.
     last_5_checkpoints: EvalReport,
+    /// The training seed of the shipped model.
+    shipped_seed: u64,
+    /// The training seeds tried, each with its fit to its training demonstrations.
+    training_tries: Vec<Try>,
 }
 
 pub(super) fn sha256(path: &Path) -> anyhow::Result<String> {
@@ -182,7 +192,6 @@ fn card(
     semantic: Option<&str>,
     run: &Path,
     log: &[StepLog],
-    wall: f64,
     eval: &ShippedEval,
     heldout: u64,
     hashes: &[(&str, String)],
@@ -279,7 +288,32 @@ fn card(
          rotation label {label}; colour drop {}{mirror} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
-    CardFigures::new(wall, log.len(), m, last).write_rows(&mut s)?;
+    let shipped = closest(&eval.training_tries).context("no training try")?;
+    CardFigures::new(shipped.wall_s, log.len(), m, last).write_rows(&mut s)?;
+    let fit = match shipped.fit.fits() {
+        true => format!("worst {}", shipped.worst()),
+        false => {
+            format!("**did not fit**: worst {}, the closest of the seeds tried", shipped.worst())
+        }
+    };
+    let others: String = eval
+        .training_tries
+        .iter()
+        .filter(|t| t.seed != shipped.seed)
+        .map(|t| {
+            format!(
+                "; training seed {}: {} after {:.0} s, not shipped",
+                t.seed,
+                t.worst(),
+                t.wall_s
+            )
+        })
+        .collect();
+    writeln!(
+        s,
+        "| fit to its training demonstrations | {fit} (limit {:.0} cm, `sgrv2::eval::fit`){others} |",
+        100.0 * FIT_LIMIT_M
+    )?;
     writeln!(s, "| random actions | 0 of 100 episodes (the suite's test) |")?;
     for (file, hash) in hashes {
         writeln!(s, "| sha256 of `{file}` | `{hash}` |")?;
@@ -310,13 +344,17 @@ fn card(
         s,
         "## Re-train\n\n```\ncargo run -p sgrv2 --features cli --release -- ship --task {task}{flag}\n```\n"
     )?;
-    let argv = train::shipped(task, PathBuf::from("runs").join(&name), false, Default::default())
+    let retrain = run_folder(Path::new("runs"), &name, shipped.seed);
+    let argv = train::shipped(task, retrain.clone(), false, Default::default())
+        .with_seed(shipped.seed)
         .with_semantic(semantic.map(str::to_string))
         .argv();
     writeln!(
         s,
-        "which runs `sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run runs/{name} --last 5`.",
-        argv.join(" ")
+        "which trains seeds 0, 1, ... until one fits its training demonstrations; for the shipped \
+         seed it runs `sgrv2 {}`, then `sgrv2 eval` on the final model and on `--run {} --last 5`.",
+        argv.join(" "),
+        retrain.display()
     )?;
     Ok(s)
 }
@@ -334,15 +372,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         None => args.task.clone(),
     };
-    let run = args.runs.join(&name);
-    if !run.join("model").join("model.safetensors").is_file() {
-        let resume = run.join("log.jsonl").is_file();
-        let train = train::shipped(&args.task, run.clone(), resume, args.backend.clone())
-            .with_semantic(args.semantic.clone());
-        train::run(&train)?;
-    }
+    let training_tries = train_until_fit(args, &name)?;
+    let shipped = closest(&training_tries).context("no training try")?;
+    let (run, shipped_seed) = (shipped.run.clone(), shipped.seed);
     let log: Vec<StepLog> = read_log(&run)?;
-    let wall = wall_seconds(log.iter().map(|l| l.seconds));
     let last = last_checkpoints(&run, 5)?;
     eprintln!("evaluating {} ...", run.display());
     let settings =
@@ -353,7 +386,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
     let last: Vec<PolicySource> = last.into_iter().map(PolicySource::Folder).collect();
     let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false, None)?;
-    let eval = ShippedEval { model, last_5_checkpoints };
+    let eval = ShippedEval { model, last_5_checkpoints, shipped_seed, training_tries };
     let out = args.models.join(&name);
     std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
     // Saved again rather than copied: the weights file in its canonical byte layout.
@@ -366,7 +399,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     ];
     std::fs::write(
         out.join("README.md"),
-        card(&args.task, args.semantic.as_deref(), &run, &log, wall, &eval, args.heldout, &hashes)?,
+        card(&args.task, args.semantic.as_deref(), &run, &log, &eval, args.heldout, &hashes)?,
     )?;
     outln!(
         "{}: closed-loop success {:.0} % (last 5 checkpoints {:.1} % +- {:.1}); card in {}",

@@ -328,7 +328,8 @@ pub struct ShippedFrames {
 /// every half turn as the gripper is, whose long sides' normals (folded into +-90 degrees) turn
 /// with the grasp's yaw, at 2,048 points (1,024 put 2.0 points on its sides, 2,048 put 7.0:
 /// `sgrv2 study yaw-cue --task turn_tap --object tap_handle --period 180`); put_item_in_drawer's
-/// 4 cm item at 2,048 points too (2.1 points on a side face at 1,024, 4.7 at 2,048);
+/// 4 cm item at 2,048 points too (2.1 points on a side face at 1,024, 4.7 at 2,048), and so the
+/// other cubes' (stack_blocks' red block is 6 of 1,024 points, pick_and_lift's marker 5);
 /// slide_block_to_color_target's block, whose faces turn with its layout, every 90 degrees for the
 /// yaw and frames for the offsets.
 // NOTE: pick_and_lift, 3,000 steps otherwise as shipped: offline yaw error 23.2 -> 2.9 degrees and
@@ -337,7 +338,11 @@ pub struct ShippedFrames {
 // model of 12,000 steps without frames; section 19); turn_tap at 2,048 points: the rotation loss
 // at 1.5 by step 250 (3.4 at 1,024 points, 3.1 with a whole turn's frame);
 // slide_block_to_color_target, 3,000 steps: 26 -> 34 % (52 % with a whole turn of perturbation too;
-// section 25). The other tasks are not yet measured with them.
+// section 25). The other tasks are not yet measured with them. stack_blocks and pick_and_lift at
+// 2,048 points, one run per training seed, on seeds 100000-100049 / 777000-777049: stack_blocks'
+// seed 3 62 / 58 -> 76 / 80 %, seed 4 26 / 40 -> 78 / 60 %, seed 1 0 / 0 -> 0 / 0 % (rejected by the
+// fit check); pick_and_lift's seed 0 84 / 76 -> 90 / 76 %, seed 2 8 / 12 -> 90 / 98 %
+// (docs/studies/seeds.md, section 5).
 pub fn shipped_frames(task: &str) -> ShippedFrames {
     let expert_fold = match task_by_name(task).map(|t| t.expert_yaw()) {
         Some(ExpertYaw::TurnsModulo { period_degrees }) => Some(period_degrees),
@@ -346,7 +351,7 @@ pub fn shipped_frames(task: &str) -> ShippedFrames {
     match task {
         "open_drawer" => ShippedFrames { yaw: Some(360.0), offset: true, points: None },
         "turn_tap" => ShippedFrames { yaw: Some(180.0), offset: false, points: Some(2048) },
-        "put_item_in_drawer" => {
+        "put_item_in_drawer" | "stack_blocks" | "pick_and_lift" => {
             ShippedFrames { yaw: expert_fold, offset: false, points: Some(2048) }
         }
         "slide_block_to_color_target" => {
@@ -557,6 +562,12 @@ pub fn shipped_dense_yaw_frame(task: &str) -> Option<f64> {
 }
 
 impl Args {
+    /// These arguments with training seed `seed`.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
     /// The same arguments with the semantic branch of `encoder` (`mobilenet_v2`, `clip`), or
     /// without one.
     pub fn with_semantic(mut self, encoder: Option<String>) -> Self {
