@@ -8,7 +8,7 @@ use super::{EVAL_SEED_OFFSET, HELDOUT_SEED_OFFSET};
 use crate::data::Episode;
 use crate::model::ModelError;
 use crate::policy::{PolicyError, PolicySource};
-use crate::sim::{DemoError, Palette, Task, demonstrate, task_by_name};
+use crate::sim::{DemoError, Palette, Task, demonstration_episodes, task_by_name};
 use burn::prelude::Device;
 use serde::Serialize;
 use std::path::Path;
@@ -172,9 +172,10 @@ pub(crate) fn evaluation_inputs(
     if models == 0 {
         return Err(EvalError::Empty("no policy to evaluate"));
     }
-    let heldout: Vec<_> = (0..settings.heldout)
-        .map(|k| demonstrate(task, settings.heldout_seed + k).map(|d| d.episode))
-        .collect::<Result<_, _>>()?;
+    let heldout = demonstration_episodes(
+        task,
+        settings.heldout_seed..settings.heldout_seed + settings.heldout,
+    )?;
     let seeds: Vec<u64> = (0..settings.episodes).map(|k| settings.seed + k).collect();
     Ok((task, heldout, seeds))
 }
@@ -182,6 +183,7 @@ pub(crate) fn evaluation_inputs(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::demonstrate;
 
     #[test]
     fn the_offline_demonstrations_start_at_the_heldout_seed() {

@@ -5,15 +5,16 @@
 use super::evaluate::EvalError;
 use super::offline::{OfflineReport, offline};
 use crate::policy::Policy;
-use crate::sim::{Task, demonstrate};
+use crate::sim::{Task, demonstration_episodes};
 use serde::{Deserialize, Serialize};
 
 /// The largest mean position error (metres) a keyframe of the training demonstrations may have for
 /// a run to fit them.
 // NOTE: not the authors' (they train 20,000 steps and ship the last checkpoints). Measured on the
-// training demonstrations (docs/studies/seeds.md): runs that fit are 0.5-2.3 cm off on their worst
-// keyframe; the failing seeds 5.7-11.6 cm (stack_blocks' on the L1 median of three keyframes,
-// pick_and_lift's with its weights on a distractor instead of the marker).
+// training demonstrations (docs/studies/seeds.md, section 6), 20 final models: the 13 within 0.34-2.52
+// cm on their worst keyframe got 52-92 % closed loop, the 7 at 3.73-11.63 cm 0-26 % (stack_blocks'
+// on the L1 median of three keyframes, pick_and_lift's with its weights on a distractor instead of
+// the marker).
 pub const FIT_LIMIT_M: f64 = 0.03;
 
 /// A policy's offline errors on its training demonstrations.
@@ -48,10 +49,7 @@ pub fn training_fit(
     task: &'static dyn Task,
     demo_seeds: &[u64],
 ) -> Result<TrainingFit, EvalError> {
-    let episodes: Vec<_> = demo_seeds
-        .iter()
-        .map(|&seed| demonstrate(task, seed).map(|d| d.episode))
-        .collect::<Result<_, _>>()?;
+    let episodes = demonstration_episodes(task, demo_seeds.iter().copied())?;
     Ok(TrainingFit { demo_seeds: demo_seeds.to_vec(), offline: offline(policy, &episodes)? })
 }
 

@@ -69,6 +69,14 @@ pub fn demonstrate(task: &'static dyn Task, seed: u64) -> Result<Demonstration, 
     record_demonstration(task, seed, true)
 }
 
+/// The episodes of [`demonstrate`] for each seed of `seeds`, in order.
+pub fn demonstration_episodes(
+    task: &'static dyn Task,
+    seeds: impl IntoIterator<Item = u64>,
+) -> Result<Vec<Episode>, DemoError> {
+    seeds.into_iter().map(|seed| demonstrate(task, seed).map(|d| d.episode)).collect()
+}
+
 /// Records the expert; with `render` false the frames carry the robot's signals but no camera views
 /// (what keyframe discovery reads, at a fraction of the cost).
 pub fn record_demonstration(

@@ -21,7 +21,9 @@ pub mod shapes;
 pub mod sheet;
 pub mod tasks;
 
-pub use demo::{DemoError, Demonstration, demonstrate, demonstrate_with_detours};
+pub use demo::{
+    DemoError, Demonstration, demonstrate, demonstrate_with_detours, demonstration_episodes,
+};
 pub use dense_env::DenseEnv;
 pub use dense_expert::DenseExpert;
 pub use detours::Detour;

@@ -186,16 +186,17 @@ pub fn semantic_branch(network: &sgrv2::model::SgrV2Config) -> Option<String> {
     }
 }
 
-/// The card of a shipped model.
+/// The card of a shipped model, the training try `shipped` (one of `eval.training_tries`).
 fn card(
     task: &str,
     semantic: Option<&str>,
-    run: &Path,
+    shipped: &Try,
     log: &[StepLog],
     eval: &ShippedEval,
     heldout: u64,
     hashes: &[(&str, String)],
 ) -> anyhow::Result<String> {
+    let run = &shipped.run;
     let config = std::fs::read_to_string(run.join("train_config.json"))?;
     let config: TrainConfig = serde_json::from_str(&config)?;
     let description = task_by_name(task).map_or("", |t| t.description());
@@ -288,7 +289,6 @@ fn card(
          rotation label {label}; colour drop {}{mirror} |",
         a.translation, a.yaw_degrees, a.yaw_step_degrees, a.colour_drop
     )?;
-    let shipped = closest(&eval.training_tries).context("no training try")?;
     CardFigures::new(shipped.wall_s, log.len(), m, last).write_rows(&mut s)?;
     let fit = match shipped.fit.fits() {
         true => format!("worst {}", shipped.worst()),
@@ -373,10 +373,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         None => args.task.clone(),
     };
     let training_tries = train_until_fit(args, &name)?;
-    let shipped = closest(&training_tries).context("no training try")?;
-    let (run, shipped_seed) = (shipped.run.clone(), shipped.seed);
-    let log: Vec<StepLog> = read_log(&run)?;
-    let last = last_checkpoints(&run, 5)?;
+    let shipped = closest(&training_tries).context("no training try")?.clone();
+    let run = &shipped.run;
+    let log: Vec<StepLog> = read_log(run)?;
+    let last = last_checkpoints(run, 5)?;
     eprintln!("evaluating {} ...", run.display());
     let settings =
         EvalSettings { heldout: args.heldout, ..EvalSettings::new(&args.task, args.episodes) };
@@ -386,7 +386,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         EvalSettings { heldout: 0, ..EvalSettings::new(&args.task, args.checkpoint_episodes) };
     let last: Vec<PolicySource> = last.into_iter().map(PolicySource::Folder).collect();
     let last_5_checkpoints = evaluate_with_progress(&last, &settings, &args.backend, false, None)?;
-    let eval = ShippedEval { model, last_5_checkpoints, shipped_seed, training_tries };
+    let eval =
+        ShippedEval { model, last_5_checkpoints, shipped_seed: shipped.seed, training_tries };
     let out = args.models.join(&name);
     std::fs::create_dir_all(&out).with_context(|| format!("{}", out.display()))?;
     // Saved again rather than copied: the weights file in its canonical byte layout.
@@ -399,7 +400,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     ];
     std::fs::write(
         out.join("README.md"),
-        card(&args.task, args.semantic.as_deref(), &run, &log, &eval, args.heldout, &hashes)?,
+        card(&args.task, args.semantic.as_deref(), &shipped, &log, &eval, args.heldout, &hashes)?,
     )?;
     outln!(
         "{}: closed-loop success {:.0} % (last 5 checkpoints {:.1} % +- {:.1}); card in {}",
